@@ -1,0 +1,47 @@
+"""`swrl-rlpd`: one entry point. Each area owns its sub-commands in a `cli.py` of its own; this file
+only wires them together so that `swrl-rlpd --help` lists everything."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# sub-command -> module that defines `register(subparsers)`; imported lazily to keep --help fast.
+COMMANDS = {
+    "collect": "swrl_rlpd.collect.cli",
+    "dataset": "swrl_rlpd.datasets.cli",
+    "train": "swrl_rlpd.learners.cli",
+    "eval": "swrl_rlpd.eval.cli",
+    "report": "swrl_rlpd.eval.report_cli",
+    "bench": "swrl_rlpd.bench.cli",
+    "demo": "swrl_rlpd.demo",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="swrl-rlpd", description=__doc__)
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    for name, module_name in COMMANDS.items():
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as err:
+            if err.name != module_name:
+                raise
+            continue  # an area that has not landed yet
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError, FileExistsError) as err:
+        print(f"swrl-rlpd {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,79 @@
+"""Dataclass configs <-> command-line flags and JSON files, so every CLI exposes the same fields."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def add_dataclass_args(parser: argparse.ArgumentParser, cls: type, prefix: str = "") -> None:
+    """Add one flag per field of `cls` (scalars, tuples/lists of scalars, bools as --x/--no-x)."""
+    hints = typing.get_type_hints(cls)
+    for field in dataclasses.fields(cls):
+        if not field.init:
+            continue
+        typ = hints[field.name]
+        dest = prefix + field.name
+        default = (
+            field.default
+            if field.default is not dataclasses.MISSING
+            else field.default_factory()  # type: ignore[misc]
+        )
+        help_text = field.metadata.get("help", "") + f" (default: {default})"
+        origin = typing.get_origin(typ)
+        args = typing.get_args(typ)
+        if origin is typing.Union and type(None) in args:  # Optional[X]
+            inner = next(a for a in args if a is not type(None))
+            parser.add_argument(_flag(dest), dest=dest, type=inner, default=None, help=help_text)
+        elif typ is bool:
+            parser.add_argument(
+                _flag(dest), dest=dest, action=argparse.BooleanOptionalAction, default=None, help=help_text
+            )
+        elif origin in (tuple, list):
+            elem = args[0] if args else str
+            parser.add_argument(_flag(dest), dest=dest, type=elem, nargs="+", default=None, help=help_text)
+        else:
+            parser.add_argument(_flag(dest), dest=dest, type=typ, default=None, help=help_text)
+
+
+def dataclass_from_args(cls: type[T], args: argparse.Namespace, prefix: str = "", **overrides: Any) -> T:
+    """Build `cls` from parsed flags: flags that were not given keep the dataclass default."""
+    values: dict[str, Any] = {}
+    hints = typing.get_type_hints(cls)
+    for field in dataclasses.fields(cls):
+        value = getattr(args, prefix + field.name, None)
+        if value is None:
+            continue
+        if typing.get_origin(hints[field.name]) is tuple:
+            value = tuple(value)
+        values[field.name] = value
+    values.update(overrides)
+    return cls(**values)
+
+
+def save_config(config: Any, path: str | Path) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(dataclasses.asdict(config), indent=2, default=str) + "\n")
+
+
+def load_config(cls: type[T], path: str | Path) -> T:
+    data = json.loads(Path(path).read_text())
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ValueError(f"{path}: unknown {cls.__name__} keys {unknown}; valid keys: {sorted(known)}")
+    hints = typing.get_type_hints(cls)
+    for name, value in data.items():
+        if typing.get_origin(hints[name]) is tuple and isinstance(value, list):
+            data[name] = tuple(value)
+    return cls(**data)
