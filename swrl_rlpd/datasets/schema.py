@@ -1,0 +1,92 @@
+"""The one feature schema: env spaces <-> LeRobot features <-> TensorDict keys.
+
+Every other module takes names from here, so renaming a key is one edit.
+
+LeRobot frame (one per policy step, 100 fps):
+- `observation.state`        float32 (27,)  the current observation frame (envs/observation.py);
+- `next.observation.state`   float32 (27,)  the frame after the action (so the last transition of
+                                            an episode is complete); the 10-frame windows are
+                                            rebuilt from consecutive frames of one episode,
+                                            left-padded with frame 0 as the env does at reset;
+- `action.force`             int64   (1,)   index into the env's delta-F choices;
+- `action.redundant`         float32 (n_R,) S_R accelerations in [-1, 1];
+- `next.reward`, `next.reward_sk`, `next.reward_sr`   float32 (1,);
+- `next.done`, `next.terminated`, `next.truncated`, `next.success`   bool (1,);
+- `object.joint_pos`, `object.joint_vel`              float32 (1,) true object joint state;
+- `case.params`              float32 (K,)   the episode's case parameters, names = the object's
+                                            case keys.
+
+TensorDict transition (what replay buffers store and learners read), batch dims first:
+`observation` [10, 27], `action_force` int64 [], `action_redundant` [n_R], and under `next`:
+`observation` [10, 27], `reward`, `reward_sk`, `reward_sr` [1], `terminated`, `truncated`,
+`done` bool [1]. Generic single-policy learners use `action` instead of the two action keys.
+"""
+
+from __future__ import annotations
+
+from swrl_rlpd.envs.observation import FRAME_SIZE
+
+# LeRobot feature names
+OBS_STATE = "observation.state"
+NEXT_OBS_STATE = "next.observation.state"
+ACTION_FORCE = "action.force"
+ACTION_REDUNDANT = "action.redundant"
+REWARD = "next.reward"
+REWARD_SK = "next.reward_sk"
+REWARD_SR = "next.reward_sr"
+DONE = "next.done"
+TERMINATED = "next.terminated"
+TRUNCATED = "next.truncated"
+SUCCESS = "next.success"
+OBJECT_JOINT_POS = "object.joint_pos"
+OBJECT_JOINT_VEL = "object.joint_vel"
+CASE_PARAMS = "case.params"
+
+# TensorDict keys
+TD_OBS = "observation"
+TD_ACTION = "action"
+TD_ACTION_FORCE = "action_force"
+TD_ACTION_REDUNDANT = "action_redundant"
+TD_REWARD = "reward"
+TD_REWARD_SK = "reward_sk"
+TD_REWARD_SR = "reward_sr"
+TD_TERMINATED = "terminated"
+TD_TRUNCATED = "truncated"
+TD_DONE = "done"
+
+FRAME_NAMES = (
+    [f"q{i}_norm" for i in range(1, 8)]
+    + [f"tau{i}_scaled" for i in range(1, 8)]
+    + ["tcp_x", "tcp_y", "tcp_z"]
+    + [f"tcp_r{r}{c}" for r in range(3) for c in range(3)]
+    + ["joint_vel_estimate"]
+)
+assert len(FRAME_NAMES) == FRAME_SIZE
+
+
+def _scalar(dtype: str, name: str) -> dict:
+    return {"dtype": dtype, "shape": (1,), "names": [name]}
+
+
+def lerobot_features(n_redundant: int, case_keys: list[str] | tuple[str, ...]) -> dict[str, dict]:
+    """The LeRobot `features` dict for an env with `n_redundant` S_R actions and these case keys."""
+    return {
+        OBS_STATE: {"dtype": "float32", "shape": (FRAME_SIZE,), "names": list(FRAME_NAMES)},
+        NEXT_OBS_STATE: {"dtype": "float32", "shape": (FRAME_SIZE,), "names": list(FRAME_NAMES)},
+        ACTION_FORCE: _scalar("int64", "delta_force_index"),
+        ACTION_REDUNDANT: {
+            "dtype": "float32",
+            "shape": (n_redundant,),
+            "names": [f"xddot_R{i}" for i in range(n_redundant)],
+        },
+        REWARD: _scalar("float32", "reward"),
+        REWARD_SK: _scalar("float32", "reward_sk"),
+        REWARD_SR: _scalar("float32", "reward_sr"),
+        DONE: _scalar("bool", "done"),
+        TERMINATED: _scalar("bool", "terminated"),
+        TRUNCATED: _scalar("bool", "truncated"),
+        SUCCESS: _scalar("bool", "success"),
+        OBJECT_JOINT_POS: _scalar("float32", "joint_pos"),
+        OBJECT_JOINT_VEL: _scalar("float32", "joint_vel"),
+        CASE_PARAMS: {"dtype": "float32", "shape": (len(case_keys),), "names": list(case_keys)},
+    }
