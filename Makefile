@@ -12,7 +12,6 @@ export MUJOCO_GL ?= egl
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --upgrade pip
 
 # Build dependencies live in the venv so the editable C++ build can be redone without isolation.
 $(STAMP): $(PY) pyproject.toml CMakeLists.txt
