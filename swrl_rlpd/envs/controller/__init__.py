@@ -1,0 +1,22 @@
+"""The 1 kHz hybrid force/motion controller: the C++ core behind the checked Python API.
+
+`import mujoco` must come first: the extension links libmujoco by soname and reuses the copy that the
+mujoco package has already loaded.
+"""
+
+from __future__ import annotations
+
+import mujoco  # noqa: F401  (loads libmujoco for the extension)
+
+from swrl_rlpd.envs.controller import _hybrid_controller
+from swrl_rlpd.envs.controller.interface import ControllerBase, ControllerConfig, SimulationDiverged
+from swrl_rlpd.envs.controller.numpy_twin import NumpyHybridController
+
+__all__ = ["HybridController", "NumpyHybridController", "ControllerConfig", "SimulationDiverged"]
+
+
+class HybridController(ControllerBase):
+    """The controller with its per-tick work in C++ (`step(n)` runs n physics ticks without Python)."""
+
+    def _make_core(self, model, data, *args):
+        return _hybrid_controller.HybridCore(model._address, data._address, *args)
