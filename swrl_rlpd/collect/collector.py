@@ -1,0 +1,289 @@
+"""Demonstration collection: the episode loop, worker processes, and crash-safe LeRobot writing.
+
+Episodes run in W processes (one env each) or in this process when W is 1; one writer (this
+process) appends every finished episode to the dataset. Crash safety: SIGINT and SIGTERM only set a
+flag while an episode is being written, and otherwise stop collection at once; whatever stops it
+(signal or exception), the episode in flight is dropped and the finished ones are finalized, so the
+dataset on disk always opens. Episode i of a dataset uses seed `seed + i`, so `--resume` continues
+the seed sequence instead of repeating it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import shutil
+import signal
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import swrl_rlpd
+from swrl_rlpd.collect.manual import ManualPolicy
+from swrl_rlpd.datasets import schema
+
+# Objects whose joint is prismatic (metres); the others are revolute (shown in degrees).
+PRISMATIC_OBJECTS = frozenset({"drawer"})
+
+
+@dataclass
+class CollectConfig:
+    env: str = field(default="swrl_rlpd/HandwheelValve-v0", metadata={"help": "Gymnasium env id"})
+    episodes: int = field(default=10, metadata={"help": "episodes to collect (added, with --resume)"})
+    out: str = field(default="datasets/handwheel_manual", metadata={"help": "dataset folder"})
+    seed: int = field(default=0, metadata={"help": "episode i of the dataset is reset with seed+i"})
+    workers: int = field(default=1, metadata={"help": "processes running episodes (one env each)"})
+    resume: bool = field(default=False, metadata={"help": "append to an existing dataset"})
+    repo_id: str = field(default="", metadata={"help": "dataset repo id (default local/<folder>)"})
+
+
+@dataclass
+class CollectResult:
+    root: Path
+    episodes_written: int
+    total_episodes: int
+    frames_written: int
+    mean_articulation: float  # mean |final object joint position| of the episodes written here
+    stopped_by: str | None  # None, "SIGINT" or "SIGTERM"
+
+
+class CollectionInterrupted(Exception):
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signal_name = signal.Signals(signum).name
+
+
+class CollectionFailed(RuntimeError):
+    """An exception stopped collection; `result` says what was kept (finalized on disk)."""
+
+    def __init__(self, result: CollectResult, cause: BaseException):
+        super().__init__(
+            f"collection stopped by {type(cause).__name__}: {cause}; {result.episodes_written} finished "
+            f"episodes were saved ({result.total_episodes} in {result.root}), the partial episode was "
+            "dropped" + ("; the dataset is finalized and loadable" if result.total_episodes else "")
+        )
+        self.result = result
+
+
+class _SignalGuard:
+    """SIGINT/SIGTERM raise `CollectionInterrupted`, except inside `deferred()`, where they wait."""
+
+    def __init__(self):
+        self.pending: int | None = None
+        self.deferring = False
+
+    def _handle(self, signum, _frame):
+        if self.deferring:
+            self.pending = signum
+        else:
+            raise CollectionInterrupted(signum)
+
+    def __enter__(self):
+        self.previous = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def __exit__(self, *exc):
+        for signum, handler in self.previous.items():
+            signal.signal(signum, handler)
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self.deferring = True
+        try:
+            yield
+        finally:
+            self.deferring = False
+        if self.pending is not None:
+            raise CollectionInterrupted(self.pending)
+
+
+def articulation(object_name: str, joint_pos: float) -> float:
+    """How far an object was articulated, in display units (deg, or m for prismatic joints);
+    every object starts at joint position 0."""
+    value = abs(float(joint_pos))
+    return value if object_name in PRISMATIC_OBJECTS else float(np.degrees(value))
+
+
+def articulation_unit(object_name: str) -> str:
+    return "m" if object_name in PRISMATIC_OBJECTS else "deg"
+
+
+def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
+    """One episode with `policy`, as arrays (T, *shape) keyed by the schema's feature names.
+
+    `object.joint_pos` / `object.joint_vel` are the object's state after the action, like the
+    `next.*` columns, so the last frame holds the final articulation."""
+    base = env.unwrapped
+    case_keys = tuple(base.case_keys)
+    obs, info = env.reset(seed=seed)
+    policy.reset()
+    rows: dict[str, list] = {name: [] for name in schema.lerobot_features(base.n_redundant, case_keys)}
+    done = False
+    while not done:
+        action = policy.act(obs)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        done = bool(terminated or truncated)
+        rows[schema.OBS_STATE].append(obs[-1])
+        rows[schema.NEXT_OBS_STATE].append(next_obs[-1])
+        rows[schema.ACTION_FORCE].append([action["force"]])
+        rows[schema.ACTION_REDUNDANT].append(action["redundant"])
+        rows[schema.REWARD].append([reward])
+        rows[schema.REWARD_SK].append([info["reward_sk"]])
+        rows[schema.REWARD_SR].append([info["reward_sr"]])
+        rows[schema.DONE].append([done])
+        rows[schema.TERMINATED].append([terminated])
+        rows[schema.TRUNCATED].append([truncated])
+        rows[schema.SUCCESS].append([info["success"]])
+        rows[schema.OBJECT_JOINT_POS].append([info["joint_pos"]])
+        rows[schema.OBJECT_JOINT_VEL].append([info["joint_vel"]])
+        rows[schema.CASE_PARAMS].append([info["case"][k] for k in case_keys])
+        obs = next_obs
+    features = schema.lerobot_features(base.n_redundant, case_keys)
+    return {name: np.asarray(rows[name], dtype=features[name]["dtype"]) for name in features}
+
+
+# --- worker processes: one env and one policy each ------------------------------------------------
+
+_worker: dict = {}
+
+
+def _init_worker(env_id: str, env_kwargs: dict) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer decides when to stop, not the workers
+    _worker["env"] = gym.make(env_id, **env_kwargs)
+    _worker["policy"] = ManualPolicy(_worker["env"])
+
+
+def _worker_episode(seed: int) -> dict[str, np.ndarray]:
+    return run_episode(_worker["env"], _worker["policy"], seed)
+
+
+def _episode_stream(config: CollectConfig, env, env_kwargs: dict, seeds: list[int], stack):
+    """Finished episodes in seed order: from this process, or from a pool of worker processes."""
+    if config.workers <= 1:
+        policy = ManualPolicy(env)
+        return (run_episode(env, policy, s) for s in seeds)
+    # spawn: each worker builds its own MuJoCo env from scratch instead of inheriting ours
+    pool = mp.get_context("spawn").Pool(
+        config.workers, initializer=_init_worker, initargs=(config.env, env_kwargs)
+    )
+    stack.callback(pool.terminate)  # on any exit: the episodes still in flight are dropped
+    return pool.imap(_worker_episode, seeds)
+
+
+def _check_resume_features(root: Path, existing: dict, expected: dict) -> None:
+    def norm(fts):
+        return {k: (v["dtype"], tuple(v["shape"]), list(v.get("names") or [])) for k, v in fts.items()}
+
+    if norm(existing) != norm(expected):
+        raise ValueError(
+            f"--resume: {root} was written with other features than this env produces "
+            f"(dataset: {sorted(norm(existing).items())}, env: {sorted(norm(expected).items())}); "
+            "resume it with the env it was collected with"
+        )
+
+
+def collect_episodes(
+    config: CollectConfig, env_kwargs: dict | None = None, progress: bool = True
+) -> CollectResult:
+    """Collect `config.episodes` Manual-controller episodes into the LeRobot dataset `config.out`.
+
+    Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
+    raised again as `CollectionFailed` once the episodes already written are finalized."""
+    from tqdm import tqdm
+
+    from swrl_rlpd.datasets import lerobot_io
+
+    env_kwargs = dict(env_kwargs or {})
+    if config.episodes < 1 or config.workers < 1:
+        raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
+    root = Path(config.out)
+    resuming = config.resume and lerobot_io.is_nonempty_dir(root)
+    if lerobot_io.is_nonempty_dir(root) and not config.resume:
+        raise FileExistsError(
+            f"{root} already holds files; pass --resume to append episodes to it, or choose a new --out"
+        )
+
+    env = gym.make(config.env, **env_kwargs)
+    base = env.unwrapped
+    object_name = str(base.object_name)
+    task = lerobot_io.task_for(object_name)
+    features = schema.lerobot_features(base.n_redundant, tuple(base.case_keys))
+    if resuming:
+        dataset = lerobot_io.open_dataset(root, config.repo_id or None)
+        _check_resume_features(root, lerobot_io.user_features(dataset.features), features)
+    else:
+        dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
+    first = dataset.meta.total_episodes
+    seeds = [config.seed + first + i for i in range(config.episodes)]
+
+    written, frames, angles, stopped_by, failure = 0, 0, [], None, None
+    bar = tqdm(total=config.episodes, unit="ep", desc=f"collect {object_name}", disable=not progress)
+    try:
+        with contextlib.ExitStack() as stack, _SignalGuard() as guard:
+            episodes = _episode_stream(config, env, env_kwargs, seeds, stack)
+            for episode in episodes:
+                with guard.deferred():  # a signal now waits until the episode is on disk
+                    try:
+                        lerobot_io.write_episode(dataset, episode, task)
+                    except BaseException:
+                        lerobot_io.discard_partial_episode(dataset)
+                        raise
+                    written += 1
+                    frames += len(episode[schema.DONE])
+                    angles.append(articulation(object_name, episode[schema.OBJECT_JOINT_POS][-1, 0]))
+                bar.update(1)
+                bar.set_postfix({f"mean_{articulation_unit(object_name)}": f"{np.mean(angles):.3g}"})
+    except CollectionInterrupted as stop:
+        stopped_by = stop.signal_name
+    except Exception as err:
+        failure = err
+    finally:
+        bar.close()
+        dataset.finalize()
+        env.close()
+        total = dataset.meta.total_episodes
+        if total == 0:
+            shutil.rmtree(root)  # lerobot cannot open a dataset without episodes: leave nothing
+        else:
+            _record_collection(root, config, base, seeds[:written], env_kwargs, resuming)
+
+    result = CollectResult(
+        root=root,
+        episodes_written=written,
+        total_episodes=total,
+        frames_written=frames,
+        mean_articulation=float(np.mean(angles)) if angles else float("nan"),
+        stopped_by=stopped_by,
+    )
+    if failure is not None:
+        raise CollectionFailed(result, failure) from failure
+    return result
+
+
+def command_line(config: CollectConfig) -> str:
+    """The `swrl-rlpd collect` command that reproduces one collection run."""
+    return (
+        f"swrl-rlpd collect --env {config.env} --episodes {config.episodes} --out {config.out} "
+        f"--seed {config.seed} --workers {config.workers}" + (" --resume" if config.resume else "")
+    )
+
+
+def _record_collection(root: Path, config: CollectConfig, base, seeds, env_kwargs, resuming) -> None:
+    from swrl_rlpd.datasets import lerobot_io
+
+    meta = lerobot_io.read_collection_meta(root) if resuming else {}
+    meta.update(
+        env_id=config.env,
+        env_kwargs=env_kwargs,
+        env_version=swrl_rlpd.__version__,
+        object_name=str(base.object_name),
+        task=lerobot_io.task_for(str(base.object_name)),
+        n_redundant=int(base.n_redundant),
+        case_keys=list(base.case_keys),
+        controller="manual (swrl_rlpd.collect.manual.ManualPolicy)",
+    )
+    meta["commands"] = list(meta.get("commands", [])) + [command_line(config)]
+    meta["seeds"] = list(meta.get("seeds", [])) + [int(s) for s in seeds]
+    lerobot_io.write_collection_meta(root, meta)

@@ -1,0 +1,67 @@
+"""The paper's Manual baseline as a policy over the env's action space.
+
+S_R is held at the initial grasp pose (redundant acceleration 0). The force magnitude is stepped by
+the measured object velocity against the desired band: below it +dF, above it -dF, inside it no
+change; when any normalised joint position passes the near-limit threshold, the large decrease is
+chosen instead, so the arm backs off before the joint-limit termination. The same object is the
+source of demonstrations and the Manual baseline of the evaluation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from swrl_rlpd.envs.observation import JOINT_VEL_ESTIMATE, Q_NORM
+
+
+def force_choice_indices(force_deltas) -> dict[str, int]:
+    """Indices of the four delta-F choices by role: up (+dF), hold (0), down (-dF), cut (large -)."""
+    deltas = np.asarray(force_deltas, dtype=float)
+    negatives = np.flatnonzero(deltas < 0)
+    zeros = np.flatnonzero(deltas == 0)
+    if deltas.max() <= 0 or len(zeros) != 1 or len(negatives) < 2:
+        raise ValueError(
+            f"force_deltas {tuple(force_deltas)} must hold one positive step, one 0 and two negative "
+            "steps (a small -dF and a large decrease), e.g. (0.1, 0, -0.1, -1)"
+        )
+    return {
+        "up": int(np.argmax(deltas)),
+        "hold": int(zeros[0]),
+        "down": int(negatives[np.argmax(deltas[negatives])]),
+        "cut": int(np.argmin(deltas)),
+    }
+
+
+class ManualPolicy:
+    """`ManualPolicy(env).act(obs) -> {"force": int, "redundant": np.ndarray}`; stateless."""
+
+    def __init__(self, env):
+        base = env.unwrapped
+        self.velocity_band = tuple(float(v) for v in base.velocity_band)
+        self.near_limit_threshold = float(base.near_limit_threshold)
+        self.choices = force_choice_indices(base.force_deltas)
+        self.n_redundant = int(base.n_redundant)
+        if self.velocity_band[0] > self.velocity_band[1]:
+            raise ValueError(f"velocity_band {self.velocity_band} must be (low, high) with low <= high")
+
+    def reset(self) -> None:
+        """Nothing to forget between episodes: the rule reads only the current observation."""
+
+    def force_index(self, frame: np.ndarray) -> int:
+        if np.max(np.abs(frame[Q_NORM])) > self.near_limit_threshold:
+            return self.choices["cut"]
+        speed = abs(float(frame[JOINT_VEL_ESTIMATE][0]))
+        low, high = self.velocity_band
+        if speed < low:
+            return self.choices["up"]
+        if speed > high:
+            return self.choices["down"]
+        return self.choices["hold"]
+
+    def act(self, obs: np.ndarray) -> dict:
+        obs = np.asarray(obs)
+        frame = obs[-1] if obs.ndim == 2 else obs  # the window's newest frame, or a single frame
+        return {
+            "force": self.force_index(frame),
+            "redundant": np.zeros(self.n_redundant, dtype=np.float32),
+        }
