@@ -23,9 +23,7 @@ import numpy as np
 import swrl_rlpd
 from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import schema
-
-# Objects whose joint is prismatic (metres); the others are revolute (shown in degrees).
-PRISMATIC_OBJECTS = frozenset({"drawer"})
+from swrl_rlpd.datasets.info import articulation, articulation_unit
 
 
 @dataclass
@@ -45,7 +43,7 @@ class CollectResult:
     episodes_written: int
     total_episodes: int
     frames_written: int
-    mean_articulation: float  # mean |final object joint position| of the episodes written here
+    mean_articulation: float  # mean final articulation (deg, or m) of the episodes written here
     stopped_by: str | None  # None, "SIGINT" or "SIGTERM"
 
 
@@ -97,17 +95,6 @@ class _SignalGuard:
             self.deferring = False
         if self.pending is not None:
             raise CollectionInterrupted(self.pending)
-
-
-def articulation(object_name: str, joint_pos: float) -> float:
-    """How far an object was articulated, in display units (deg, or m for prismatic joints);
-    every object starts at joint position 0."""
-    value = abs(float(joint_pos))
-    return value if object_name in PRISMATIC_OBJECTS else float(np.degrees(value))
-
-
-def articulation_unit(object_name: str) -> str:
-    return "m" if object_name in PRISMATIC_OBJECTS else "deg"
 
 
 def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
@@ -232,7 +219,7 @@ def collect_episodes(
                         raise
                     written += 1
                     frames += len(episode[schema.DONE])
-                    angles.append(articulation(object_name, episode[schema.OBJECT_JOINT_POS][-1, 0]))
+                    angles.append(float(articulation(object_name, episode[schema.OBJECT_JOINT_POS][-1, 0])))
                 bar.update(1)
                 bar.set_postfix({f"mean_{articulation_unit(object_name)}": f"{np.mean(angles):.3g}"})
     except CollectionInterrupted as stop:

@@ -48,7 +48,7 @@ def _offline() -> None:
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 
-def _quiet() -> None:
+def quiet() -> None:
     """Silence what lerobot prints per episode (a `datasets` Map bar, a bool-histogram warning),
     which would drown the collection progress bar."""
     import datasets
@@ -66,7 +66,7 @@ def create_dataset(root: str | Path, features: dict[str, dict], repo_id: str | N
     """A new, empty LeRobotDataset at `root` (which must not exist or be empty)."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-    _quiet()
+    quiet()
     root = Path(root)
     if is_nonempty_dir(root):
         raise FileExistsError(f"{root} exists and is not empty; choose a new folder or resume it")
@@ -87,7 +87,7 @@ def open_dataset(root: str | Path, repo_id: str | None = None):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     _offline()
-    _quiet()
+    quiet()
     root = Path(root)
     if not (root / "meta" / "info.json").is_file():
         raise FileNotFoundError(f"{root} is not a LeRobot dataset (no meta/info.json)")

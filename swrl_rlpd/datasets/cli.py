@@ -1,0 +1,101 @@
+"""`swrl-rlpd dataset info|validate|export-hdf5|import-hdf5|merge|publish`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def _info(args) -> int:
+    from swrl_rlpd.datasets.info import dataset_summary, format_summary
+
+    summary = dataset_summary(args.path)
+    print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
+    return 0
+
+
+def _validate(args) -> int:
+    from swrl_rlpd.datasets.validate import validate_dataset
+
+    problems = validate_dataset(args.path)
+    if problems:
+        print(f"{args.path}: {len(problems)} problem(s):")
+        for problem in problems:
+            print(f"  - {problem}")
+        return 1
+    print(f"{args.path}: valid")
+    return 0
+
+
+def _export(args) -> int:
+    from swrl_rlpd.datasets.hdf5 import export_hdf5
+
+    print(f"wrote {export_hdf5(args.path, args.out)} demos to {args.out}")
+    return 0
+
+
+def _import(args) -> int:
+    from swrl_rlpd.datasets.hdf5 import import_hdf5
+
+    print(f"wrote {import_hdf5(args.h5, args.path)} episodes to {args.path}")
+    return 0
+
+
+def _merge(args) -> int:
+    from swrl_rlpd.datasets.merge import merge_datasets
+
+    print(f"wrote {merge_datasets(args.sources, args.out)} episodes to {args.out}")
+    return 0
+
+
+def _publish(args) -> int:
+    from swrl_rlpd.datasets.publish import publish
+
+    plan = publish(args.path, args.repo_id, args.private, args.license, args.dry_run)
+    visibility = "private" if plan["private"] else "public"
+    if args.dry_run:
+        print(f"dry run: would push {len(plan['files'])} files to {visibility} dataset {plan['repo_id']}:")
+        for name in plan["files"]:
+            print(f"  {name}")
+        print("with this dataset card (README.md):\n")
+        print(plan["card"])
+    else:
+        print(f"pushed {len(plan['files'])} files to https://huggingface.co/datasets/{plan['repo_id']}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("dataset", help="inspect, validate, convert, merge, publish datasets")
+    sub = parser.add_subparsers(dest="dataset_command", required=True)
+
+    p = sub.add_parser("info", help="episodes, frames, features, tasks, success rate, articulation")
+    p.add_argument("path")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_info)
+
+    p = sub.add_parser("validate", help="check schema, dtypes, values, boundaries; non-zero exit if invalid")
+    p.add_argument("path")
+    p.set_defaults(func=_validate)
+
+    p = sub.add_parser("export-hdf5", help="write the dataset as HDF5 in the robomimic layout")
+    p.add_argument("path")
+    p.add_argument("out", help="output .h5 file")
+    p.set_defaults(func=_export)
+
+    p = sub.add_parser("import-hdf5", help="a new dataset from an HDF5 file written by export-hdf5")
+    p.add_argument("h5", help="input .h5 file")
+    p.add_argument("path", help="new dataset folder")
+    p.set_defaults(func=_import)
+
+    p = sub.add_parser("merge", help="merge datasets with the same features: merge A B [C ...] OUT")
+    p.add_argument("sources", nargs="+", help="two or more dataset folders")
+    p.add_argument("out", help="new dataset folder")
+    p.set_defaults(func=_merge)
+
+    p = sub.add_parser("publish", help="push to the Hugging Face Hub with a dataset card")
+    p.add_argument("path")
+    p.add_argument("--repo-id", required=True, help="USER/NAME on the Hub")
+    p.add_argument("--private", action="store_true")
+    p.add_argument("--license", default="apache-2.0", help="a Hub license id (default: apache-2.0)")
+    p.add_argument("--dry-run", action="store_true", help="list what would be uploaded; no network")
+    p.set_defaults(func=_publish)
