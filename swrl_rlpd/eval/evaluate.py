@@ -1,0 +1,213 @@
+"""The evaluation runner: one method on one case set, in parallel worker processes.
+
+A policy is built inside each worker from a picklable `PolicySpec` (method name + checkpoint path),
+so nothing with open files or torch threads crosses a process boundary. Each worker owns one env
+and runs whole episodes; the parent collects per-case metrics and traces behind a tqdm bar.
+
+Layout written for `--run RUN`: `RUN/eval/<object>/<method>/` with
+- `cases.json`    the evaluated cases (the exact dicts passed to `reset(options={"case": ...})`);
+- `results.json`  the spec, the aggregate, and the metrics of every case (RMP included);
+- `per_case.csv`  the same per-case metrics as a table;
+- `traces.json`   per case, the object joint position and the manipulability at every step (plots).
+RMP needs Manual on the same cases: it is read from `RUN/eval/<object>/manual/` when that holds the
+same cases, and evaluated there first otherwise.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import multiprocessing as mp
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import swrl_rlpd  # noqa: F401  (registers the envs, also inside spawned workers)
+from swrl_rlpd.eval import metrics
+
+METHODS = ("swrl", "manual", "bc", "vanilla", "swrl-sr", "swrl-sk")
+PRISMATIC_OBJECTS = frozenset({"drawer"})
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    method: str
+    env_id: str
+    checkpoint: str | None = None
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
+        if self.method != "manual" and not self.checkpoint:
+            raise ValueError(f"method {self.method!r} needs a checkpoint (--checkpoint or a trained --run)")
+
+
+def make_policy(spec: PolicySpec, env: gym.Env):
+    """An object with `reset()` and `act(obs) -> {"force": int, "redundant": array}`, deterministic."""
+    if spec.method == "manual":
+        from swrl_rlpd.collect.manual import ManualPolicy
+
+        return ManualPolicy(env)
+    if spec.method == "bc":
+        from swrl_rlpd.learners.bc import load_bc_policy
+
+        return load_bc_policy(spec.checkpoint, env)
+    from swrl_rlpd.learners.swrl import load_policy
+
+    return load_policy(spec.method, spec.checkpoint, env)
+
+
+def object_name(env: gym.Env) -> str:
+    return str(env.unwrapped.object_name)
+
+
+def run_episode(env: gym.Env, policy, case: dict, seed: int) -> tuple[dict, dict]:
+    """One evaluation episode on an exact case: (metrics, traces)."""
+    obs, info = env.reset(seed=seed, options={"case": case})
+    policy.reset()
+    joint_pos, manipulability = [info["joint_pos"]], [info["manipulability"]]
+    return_sk = return_sr = 0.0
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        joint_pos.append(info["joint_pos"])
+        manipulability.append(info["manipulability"])
+        return_sk += info["reward_sk"]
+        return_sr += info["reward_sr"]
+        done = terminated or truncated
+    base = env.unwrapped
+    result = metrics.episode_metrics(
+        joint_pos,
+        manipulability,
+        termination=info["termination"],
+        policy_dt=float(base.policy_dt),
+        prismatic=object_name(env) in PRISMATIC_OBJECTS,
+        return_sk=return_sk,
+        return_sr=return_sr,
+    )
+    traces = {
+        "joint_pos": [float(v) for v in joint_pos],
+        "manipulability": [float(v) for v in manipulability],
+    }
+    return result, traces
+
+
+# --- worker processes: one env + one policy each, built once ------------------------------------
+_worker: dict = {}
+
+
+def _init_worker(spec: PolicySpec, env_kwargs: dict) -> None:
+    import torch
+
+    torch.set_num_threads(1)  # W workers on W cores; intra-op threads would oversubscribe them
+    env = gym.make(spec.env_id, **env_kwargs)
+    _worker.update(env=env, policy=make_policy(spec, env))
+
+
+def _run_case(item: tuple[int, dict, int]) -> tuple[int, dict, dict]:
+    index, case, seed = item
+    result, traces = run_episode(_worker["env"], _worker["policy"], case, seed)
+    return index, result, traces
+
+
+def evaluate_cases(
+    spec: PolicySpec, cases: list[dict], workers: int = 1, seed: int = 0, env_kwargs: dict | None = None
+) -> tuple[list[dict], list[dict]]:
+    """Per-case metrics and traces, in case order; case i is reset with seed + i."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    env_kwargs = env_kwargs or {}
+    items = [(i, case, seed + i) for i, case in enumerate(cases)]
+    results: list = [None] * len(cases)
+    traces: list = [None] * len(cases)
+    bar = tqdm(total=len(cases), desc=f"eval {spec.method}", unit="case")
+    if workers == 1:
+        _init_worker(spec, env_kwargs)
+        outputs = map(_run_case, items)
+        pool = None
+    else:
+        pool = mp.get_context("spawn").Pool(workers, initializer=_init_worker, initargs=(spec, env_kwargs))
+        outputs = pool.imap_unordered(_run_case, items)
+    try:
+        for index, result, trace in outputs:
+            results[index], traces[index] = result, trace
+            bar.update()
+            bar.set_postfix(articulated=f"{result['articulated']:.3g}")
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.terminate()
+        _worker.clear()
+    return results, traces
+
+
+# --- run-folder layout -------------------------------------------------------------------------
+def eval_dir(run: str | Path, object_name: str, method: str) -> Path:
+    return Path(run) / "eval" / object_name / method
+
+
+def read_results(folder: str | Path) -> dict:
+    path = Path(folder) / "results.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist: run `swrl-rlpd eval` for this method first")
+    return json.loads(path.read_text())
+
+
+def _write(folder: Path, spec: PolicySpec, cases: list[dict], per_case: list[dict], traces: list[dict], summary: dict) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "cases.json").write_text(json.dumps(cases, indent=1) + "\n")
+    (folder / "traces.json").write_text(json.dumps(traces) + "\n")
+    results = {"spec": asdict(spec), "summary": summary, "per_case": per_case}
+    (folder / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    with open(folder / "per_case.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["case"] + list(per_case[0]))
+        writer.writeheader()
+        for i, row in enumerate(per_case):
+            writer.writerow({"case": i, **row})
+
+
+def _manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict) -> list[dict]:
+    folder = eval_dir(run, name, "manual")
+    if (folder / "cases.json").exists() and json.loads((folder / "cases.json").read_text()) == cases:
+        return read_results(folder)["per_case"]
+    return evaluate_method(run, PolicySpec("manual", env_id), cases, workers, seed, env_kwargs)["per_case"]
+
+
+def evaluate_method(
+    run: str | Path,
+    spec: PolicySpec,
+    cases: list[dict],
+    workers: int = 1,
+    seed: int = 0,
+    env_kwargs: dict | None = None,
+) -> dict:
+    """Evaluate `spec` on `cases`, compute RMP against Manual on the same cases, write the folder."""
+    env_kwargs = env_kwargs or {}
+    probe = gym.make(spec.env_id, **env_kwargs)
+    name = object_name(probe)
+    probe.close()
+    per_case, traces = evaluate_cases(spec, cases, workers, seed, env_kwargs)
+    if spec.method == "manual":
+        manual = per_case
+    else:
+        manual = _manual_results(Path(run), spec.env_id, name, cases, workers, seed, env_kwargs)
+    theta_manual = np.array([c["articulated"] for c in manual])
+    for case_metrics, value in zip(per_case, metrics.rmp([c["articulated"] for c in per_case], theta_manual)):
+        case_metrics["rmp"] = float(value)
+    summary = metrics.aggregate(per_case, manual)
+    summary.update(object=name, method=spec.method, seed=seed)
+    _write(eval_dir(run, name, spec.method), spec, cases, per_case, traces, summary)
+    return {"summary": summary, "per_case": per_case}
+
+
+def render_final_pose(spec: PolicySpec, case: dict, seed: int, env_kwargs: dict | None = None) -> np.ndarray:
+    """Replay one case with rendering on and return the RGB image of the last state."""
+    env = gym.make(spec.env_id, render_mode="rgb_array", **(env_kwargs or {}))
+    try:
+        run_episode(env, make_policy(spec, env), case, seed)
+        return np.asarray(env.render())
+    finally:
+        env.close()

@@ -1,0 +1,213 @@
+"""`report.md` + PNGs from run folders: the paper's Table I with our numbers beside the paper's.
+
+Inputs are only what the runs wrote: `RUN/eval/<object>/<method>/results.json` (+ `traces.json`,
+`cases.json`) from `swrl-rlpd eval`, and for training runs `RUN/config.json` + `RUN/train_log.csv`.
+Every number in the report names the folder it comes from, so it can be traced to its command.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from swrl_rlpd.envs.registration import ENV_IDS
+from swrl_rlpd.eval import plots
+from swrl_rlpd.eval.evaluate import PRISMATIC_OBJECTS, PolicySpec, render_final_pose
+from swrl_rlpd.eval.paper_table import METHOD_TITLES, METHODS, OBJECT_TITLES, OBJECTS, PAPER_TABLE_I
+
+TRAIN_CONFIG = "config.json"
+TRAIN_LOG = "train_log.csv"
+
+
+@dataclass
+class EvalEntry:
+    folder: Path
+    results: dict
+
+    @property
+    def summary(self) -> dict:
+        return self.results["summary"]
+
+    def traces(self) -> list[dict]:
+        return json.loads((self.folder / "traces.json").read_text())
+
+    def cases(self) -> list[dict]:
+        return json.loads((self.folder / "cases.json").read_text())
+
+
+def find_evaluations(runs: list[Path]) -> dict[tuple[str, str], EvalEntry]:
+    """(object, method) -> its evaluation; a later run folder overrides an earlier one."""
+    found: dict[tuple[str, str], EvalEntry] = {}
+    for run in runs:
+        for path in sorted(run.glob("eval/*/*/results.json")):
+            results = json.loads(path.read_text())
+            found[(results["summary"]["object"], results["summary"]["method"])] = EvalEntry(path.parent, results)
+    return found
+
+
+def find_training_runs(runs: list[Path]) -> list[tuple[Path, dict]]:
+    out = []
+    for run in runs:
+        if (run / TRAIN_CONFIG).exists() and (run / TRAIN_LOG).exists():
+            out.append((run, json.loads((run / TRAIN_CONFIG).read_text())))
+    return out
+
+
+def _fmt(value: float | None, prismatic: bool) -> str:
+    if value is None or math.isnan(value):
+        return "-"
+    return f"{value:.3f} m" if prismatic else f"{value:.1f} deg"
+
+
+def _cell(object_name: str, method: str, evals: dict) -> str:
+    prismatic = object_name in PRISMATIC_OBJECTS
+    paper_value, paper_rmp = PAPER_TABLE_I[object_name][method]
+    paper = f"paper {_fmt(paper_value, prismatic)} ({paper_rmp:+.1f}%)"
+    entry = evals.get((object_name, method))
+    if entry is None:
+        return f"not run / {paper}"
+    s = entry.summary
+    return f"**{_fmt(s['articulated_mean'], prismatic)} ({s['rmp_mean']:+.1f}%)** / {paper}"
+
+
+def _table_i(evals: dict) -> list[str]:
+    lines = ["| object | " + " | ".join(METHOD_TITLES[m] for m in METHODS) + " |"]
+    lines.append("|---" * (len(METHODS) + 1) + "|")
+    for obj in OBJECTS:
+        lines.append(f"| {OBJECT_TITLES[obj]} | " + " | ".join(_cell(obj, m, evals) for m in METHODS) + " |")
+    return lines
+
+
+def _details(evals: dict, out: Path) -> list[str]:
+    lines = [
+        "| object | method | cases | articulated mean +- std | RMP | manipulability mean | "
+        "episode time [s] | terminations | checkpoint | results |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (obj, method), entry in sorted(evals.items()):
+        s = entry.summary
+        prismatic = obj in PRISMATIC_OBJECTS
+        terminations = ", ".join(f"{k or 'running'}: {v}" for k, v in sorted(s["terminations"].items()))
+        checkpoint = entry.results["spec"].get("checkpoint") or "-"
+        rel = Path(_relative(entry.folder, out))
+        lines.append(
+            f"| {obj} | {METHOD_TITLES[method]} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
+            f"+- {_fmt(s['articulated_std'], prismatic)} | {s['rmp_mean']:+.1f}% | "
+            f"{s['manipulability_mean']:.4f} | {s['episode_time_mean_s']:.2f} | {terminations} | "
+            f"`{checkpoint}` | [{rel}]({rel / 'results.json'}) |"
+        )
+    return lines
+
+
+def _relative(path: Path, start: Path) -> str:
+    return os.path.relpath(path.resolve(), start.resolve())
+
+
+def _training_section(training: list[tuple[Path, dict]], out: Path) -> tuple[list[str], list[str]]:
+    lines = ["| run | trainer | env | preset | env steps | episodes | wall time [s] | config |", "|---|---|---|---|---|---|---|---|"]
+    figures = []
+    by_object: dict[str, dict[str, dict]] = {}
+    for run, config in training:
+        log = plots.read_train_log(run / TRAIN_LOG)
+        episodes = len(log.get("env_step", []))
+        summary_path = run / "train_summary.json"
+        summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+        rel = _relative(run, out)
+        lines.append(
+            f"| {rel} | {config.get('method', '?')} | {config.get('env', '?')} | {config.get('preset', '?')} | "
+            f"{summary.get('env_steps', '?')} | {episodes} | {summary.get('wall_s', float('nan')):.0f} | "
+            f"[config.json]({rel}/{TRAIN_CONFIG}) |"
+        )
+        obj = ENV_IDS.get(config.get("env", ""), config.get("env", "?"))
+        if config.get("method") in ("swrl", "vanilla") and episodes:
+            by_object.setdefault(obj, {})["SwRL" if config["method"] == "swrl" else "RL"] = log
+    for obj, logs in sorted(by_object.items()):
+        name = f"training_return_{obj}.png"
+        plots.training_returns(logs, f"episode return during training: {OBJECT_TITLES.get(obj, obj)}", out / name)
+        figures.append(f"![training return {obj}]({name})")
+    return lines, figures
+
+
+def _manipulability_figures(evals: dict, out: Path) -> list[str]:
+    figures = []
+    for obj in OBJECTS:
+        traces = {
+            METHOD_TITLES[m]: evals[(obj, m)].traces() for m in ("swrl", "manual") if (obj, m) in evals
+        }
+        if not traces:
+            continue
+        name = f"manipulability_{obj}.png"
+        title = f"manipulability vs joint position: {OBJECT_TITLES[obj]}"
+        plots.manipulability(traces, obj in PRISMATIC_OBJECTS, title, out / name)
+        figures.append(f"![manipulability {obj}]({name})")
+    return figures
+
+
+def _snapshots(evals: dict, out: Path) -> tuple[list[str], list[str]]:
+    """Final pose of case 0 per object, with SwRL where it was evaluated, else Manual."""
+    figures, notes = [], []
+    for obj in OBJECTS:
+        entry = evals.get((obj, "swrl")) or evals.get((obj, "manual"))
+        if entry is None:
+            continue
+        spec = PolicySpec(**entry.results["spec"])
+        try:
+            image = render_final_pose(spec, entry.cases()[0], seed=entry.summary.get("seed", 0))
+        except Exception as err:  # no OpenGL backend (EGL/OSMesa), or a renderer that cannot start
+            notes.append(f"- snapshot of {obj} skipped: rendering unavailable ({type(err).__name__}: {err})")
+            continue
+        name = f"snapshot_{obj}.png"
+        plots.snapshot(image, f"{OBJECT_TITLES[obj]}: final pose, {METHOD_TITLES[spec.method]}, case 0", out / name)
+        figures.append(f"![snapshot {obj}]({name})")
+    return figures, notes
+
+
+def build_report(runs: list[str | Path], out: str | Path, snapshots: bool = True) -> Path:
+    runs = [Path(r) for r in runs]
+    missing = [str(r) for r in runs if not r.is_dir()]
+    if missing:
+        raise FileNotFoundError(f"run folders not found: {', '.join(missing)}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    evals = find_evaluations(runs)
+    if not evals:
+        raise FileNotFoundError(
+            f"no evaluations under {', '.join(map(str, runs))}: run `swrl-rlpd eval --run RUN ...` first"
+        )
+    training_lines, training_figures = _training_section(find_training_runs(runs), out)
+    snapshot_figures, notes = _snapshots(evals, out) if snapshots else ([], ["- snapshots not requested"])
+    lines = [
+        "# SwRL results",
+        "",
+        "Average articulated joint position over the evaluated cases and RMP against Manual on the",
+        "same cases (per case, clipped to [-100, 100] %, then averaged). **Ours in bold** / the paper's",
+        "Table I. Runs: " + ", ".join(f"`{r}`" for r in runs) + ".",
+        "",
+        *_table_i(evals),
+        "",
+        "## Evaluations",
+        "",
+        *_details(evals, out),
+        "",
+        "## Training runs",
+        "",
+        *training_lines,
+        "",
+        *training_figures,
+        "",
+        "## Manipulability along the motion",
+        "",
+        *_manipulability_figures(evals, out),
+        "",
+        "## Final poses",
+        "",
+        *snapshot_figures,
+        *notes,
+        "",
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(lines))
+    return path

@@ -1,0 +1,536 @@
+"""SwRL: one policy per task subspace, trained side by side on the same env steps; and its variants.
+
+Trainers (`swrl-rlpd train <name>`), all on the SwRL envs' Dict action (force index + S_R box):
+- `swrl`: the S_K policy (discrete TQC over the delta-F index, reward R_SK) and the S_R policy
+  (continuous TQC over the S_R accelerations, reward R_SR). Each has its own actor, critics,
+  online buffer and offline buffer; they read the same observation and one env step feeds both;
+  they are updated one after the other in the same loop.
+- `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
+  [force, redundant] with reward R_SK + R_SR. The force coordinate u in [-1, 1] is mapped to the K
+  indices by equal bins: index = min(floor((u + 1) / 2 * K), K - 1); offline force indices enter
+  its buffer as the bin centres -1 + (2 i + 1) / K.
+- `swrl-sr`: the S_R policy alone, the force from the Manual rule (collect/manual.py).
+- `swrl-sk`: the S_K policy alone, the S_R accelerations held at 0 (as Manual does).
+
+Offline Manual data (RLPD): each policy samples `offline_ratio` of every batch from the datasets
+given with `--dataset`. By default 0.5 on the valve tasks when a dataset is given, 0 otherwise;
+`--offline-ratio-sk` / `--offline-ratio-sr` set it per policy (vanilla uses the S_K value).
+
+Presets (`--preset`): `paper` = the paper's sizes (LSTM 256, actor [256, 256], critics
+[512, 512, 512], 5 x 25 quantiles, batch 256, one update per env step), meant for a GPU; `cpu` (the
+default) = sizes and cadence measured so that 100k env steps of SwRL with both policies updating take
+about an hour on 2 cores (figures in the README). Any TQC field given as a flag overrides the preset.
+
+Run folder: `config.json` (trainer, run and agent configs), `train_log.csv` (one row per episode:
+return_sk, return_sr, length, final object joint position, termination, losses),
+`train_summary.json` (steps, wall time, time in simulation vs learning), `checkpoint/` (weights,
+optimizer and RNG state; every `checkpoint_every` steps and at exit) and `checkpoint_replay/` (the
+online buffers) so `--resume` continues the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+from typing import Optional
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from tqdm import tqdm
+
+import swrl_rlpd  # noqa: F401  (registers the envs)
+from swrl_rlpd.collect.manual import ManualPolicy
+from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
+from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
+from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
+from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
+
+TRAINERS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
+# trainer -> the policies it trains
+POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
+VALVE_OBJECTS = ("handwheel", "lever")
+
+PRESETS: dict[str, dict] = {
+    "paper": dict(
+        agent=dict(
+            features="lstm", lstm_hidden=256, actor_hidden=(256, 256), critic_hidden=(512, 512, 512),
+            n_critics=5, n_quantiles=25, drop_per_critic=2, batch_size=256, layer_norm=True, utd=1,
+        ),
+        update_every=1,
+        updates_per_round=1,
+    ),
+    "cpu": dict(
+        agent=dict(
+            features="lstm", lstm_hidden=64, actor_hidden=(128, 128), critic_hidden=(128, 128),
+            n_critics=3, n_quantiles=25, drop_per_critic=2, batch_size=128, layer_norm=True, utd=1,
+        ),
+        update_every=2,
+        updates_per_round=1,
+    ),
+}
+
+
+@dataclasses.dataclass
+class SwRLConfig:
+    env: str = dataclasses.field(default="swrl_rlpd/HandwheelValve-v0", metadata={"help": "SwRL env id"})
+    steps: int = dataclasses.field(default=100_000, metadata={"help": "total env steps"})
+    out: str = dataclasses.field(default="runs/swrl", metadata={"help": "run folder"})
+    dataset: tuple[str, ...] = dataclasses.field(
+        default=(), metadata={"help": "Manual-controller LeRobot datasets for the offline buffers"}
+    )
+    offline_ratio_sk: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "offline share of S_K batches (default 0.5 on valves with a dataset, else 0)"}
+    )
+    offline_ratio_sr: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "offline share of S_R batches (default as for S_K)"}
+    )
+    preset: str = dataclasses.field(default="cpu", metadata={"help": "'cpu' or 'paper' (network sizes, cadence)"})
+    update_every: Optional[int] = dataclasses.field(
+        default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
+    )
+    updates_per_round: Optional[int] = dataclasses.field(
+        default=None, metadata={"help": "gradient updates per policy per round (default from the preset)"}
+    )
+    learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
+    buffer_size: int = 200_000
+    checkpoint_every: int = 10_000
+    seed: int = 0
+    device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
+    resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
+    quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
+
+
+# fields a resumed run may change; everything else must match the checkpoint
+RESUMABLE = tuple(f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "quiet"))
+LOG_FIELDS = (
+    "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
+    "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
+    "loss_critic_joint", "loss_actor_joint", "time_s",
+)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def agent_config_for(preset: str, **overrides) -> TQCConfig:
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    return TQCConfig(**{**PRESETS[preset]["agent"], **overrides})
+
+
+# --- the vanilla baseline's force mapping --------------------------------------------------------
+def continuous_to_force_index(u: float, n: int) -> int:
+    return int(min(max(math.floor((float(u) + 1.0) / 2.0 * n), 0), n - 1))
+
+
+def force_index_to_continuous(index: torch.Tensor, n: int) -> torch.Tensor:
+    return -1.0 + (2.0 * index.to(torch.float32) + 1.0) / n
+
+
+# --- policies: keys, spaces, agents ------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class PolicyKeys:
+    action: str
+    reward: str
+
+
+KEYS = {
+    "sk": PolicyKeys(schema.TD_ACTION_FORCE, schema.TD_REWARD_SK),
+    "sr": PolicyKeys(schema.TD_ACTION_REDUNDANT, schema.TD_REWARD_SR),
+    "joint": PolicyKeys(schema.TD_ACTION, schema.TD_REWARD),
+}
+
+
+def _policy_space(name: str, action_space: gym.spaces.Dict) -> gym.spaces.Space:
+    if name == "sk":
+        return action_space["force"]
+    if name == "sr":
+        return action_space["redundant"]
+    n_r = action_space["redundant"].shape[0]
+    return gym.spaces.Box(-1.0, 1.0, (1 + n_r,), dtype=np.float32)
+
+
+def _buffer_keys(name: str) -> list:
+    k = KEYS[name]
+    return [schema.TD_OBS, k.action, ("next", schema.TD_OBS), ("next", k.reward), ("next", schema.TD_TERMINATED)]
+
+
+def build_agents(
+    names: tuple[str, ...], env: gym.Env, agent_config: TQCConfig, device: torch.device
+) -> dict[str, TQCAgent]:
+    return {
+        n: TQCAgent(
+            env.observation_space,
+            _policy_space(n, env.action_space),
+            dataclasses.replace(agent_config, action_key=KEYS[n].action, reward_key=KEYS[n].reward),
+            device,
+        )
+        for n in names
+    }
+
+
+class SwRLPolicy:
+    """Acting with trained subspace policies: `act(obs) -> {"force", "redundant"}`. A missing S_K
+    policy is replaced by the Manual force rule, a missing S_R policy by zero accelerations."""
+
+    def __init__(self, agents: dict[str, TQCAgent], env: gym.Env, deterministic: bool = True):
+        self.agents, self.deterministic = agents, deterministic
+        self.n_force = int(env.action_space["force"].n)
+        self.n_redundant = int(env.action_space["redundant"].shape[0])
+        self.manual = ManualPolicy(env) if "sk" not in agents and "joint" not in agents else None
+
+    def reset(self) -> None:
+        """The policies see the whole 10-frame window every step: no state to clear."""
+
+    def act(self, obs: np.ndarray) -> dict:
+        if "joint" in self.agents:
+            u = self.agents["joint"].act(obs, self.deterministic)
+            return {"force": continuous_to_force_index(u[0], self.n_force), "redundant": u[1:].astype(np.float32)}
+        if "sk" in self.agents:
+            force = self.agents["sk"].act(obs, self.deterministic)
+        else:
+            force = self.manual.force_index(np.asarray(obs)[-1])
+        if "sr" in self.agents:
+            redundant = self.agents["sr"].act(obs, self.deterministic).astype(np.float32)
+        else:
+            redundant = np.zeros(self.n_redundant, dtype=np.float32)
+        return {"force": int(force), "redundant": redundant}
+
+
+# --- the trainer ---------------------------------------------------------------------------------
+def _object_of(env: gym.Env) -> str:
+    return str(env.unwrapped.object_name)
+
+
+def default_offline_ratio(given: Optional[float], object_name: str, has_dataset: bool) -> float:
+    if given is not None:
+        return float(given)
+    return 0.5 if has_dataset and object_name in VALVE_OBJECTS else 0.0
+
+
+class SwRLTrainer:
+    """Builds env, agents and buffers for one trainer (`swrl`, `vanilla`, `swrl-sr`, `swrl-sk`)."""
+
+    def __init__(self, trainer: str, run: SwRLConfig, agent_config: TQCConfig, env_kwargs: dict | None = None):
+        if trainer not in TRAINERS:
+            raise ValueError(f"unknown trainer {trainer!r}; choose one of {', '.join(TRAINERS)}")
+        if run.preset not in PRESETS:
+            raise ValueError(f"unknown preset {run.preset!r}; choose one of {', '.join(PRESETS)}")
+        self.trainer, self.run, self.agent_config = trainer, run, agent_config
+        preset = PRESETS[run.preset]
+        self.update_every = run.update_every or preset["update_every"]
+        self.updates_per_round = run.updates_per_round or preset["updates_per_round"]
+        if self.update_every < 1 or self.updates_per_round < 1:
+            raise ValueError("update_every and updates_per_round must be >= 1")
+        self.out = Path(run.out)
+        self.env = gym.make(run.env, **(env_kwargs or {}))
+        if not isinstance(self.env.action_space, gym.spaces.Dict):
+            raise ValueError(f"{run.env} is not a SwRL env (Dict action force + redundant); use `train tqc`")
+        self.object_name = _object_of(self.env)
+        self.device = resolve_device(run.device)
+        torch.manual_seed(run.seed)
+        self.names = POLICIES[trainer]
+        self.agents = build_agents(self.names, self.env, agent_config, self.device)
+        self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
+        self.n_force = int(self.env.action_space["force"].n)
+        ratios = {
+            "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(run.dataset)),
+            "sr": default_offline_ratio(run.offline_ratio_sr, self.object_name, bool(run.dataset)),
+        }
+        ratios["joint"] = ratios["sk"]
+        offline = self._offline_data() if any(ratios[n] > 0 for n in self.names) else None
+        self.buffers = {
+            n: online_buffer(run.buffer_size, scratch_dir=self.out / f"replay_memmap_{n}") for n in self.names
+        }
+        self.replays = {}
+        for n in self.names:
+            offline_n = None
+            if ratios[n] > 0:
+                data = offline.select(*_buffer_keys(n))
+                offline_n = TensorDictReplayBuffer(storage=LazyTensorStorage(len(data)))
+                offline_n.extend(data)
+            self.replays[n] = MixedReplay(self.buffers[n], offline_n, ratios[n])
+        self.ratios = {n: ratios[n] for n in self.names}
+        self.step = self.episode = 0
+        self.updates = {n: 0 for n in self.names}
+        self.timing = {"sim_s": 0.0, "learn_s": 0.0, "act_s": 0.0, "prior_wall_s": 0.0}
+
+    def _offline_data(self) -> TensorDict:
+        if not self.run.dataset:
+            raise ValueError(
+                f"an offline ratio above 0 needs Manual data: pass --dataset datasets/<name> "
+                "or set --offline-ratio-sk 0 --offline-ratio-sr 0"
+            )
+        data = load_many(self.run.dataset, self.env.observation_space, self.env.action_space)
+        if "joint" in self.names:
+            force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
+            data[schema.TD_ACTION] = torch.cat([force, data[schema.TD_ACTION_REDUNDANT]], dim=-1)
+        return data
+
+    # transitions --------------------------------------------------------------------------------
+    def transition(self, obs, action: dict, next_obs, info: dict, terminated: bool, truncated: bool) -> TensorDict:
+        """The one env step as the buffers store it (every policy's action and reward keys)."""
+        as_obs = lambda o: torch.as_tensor(np.asarray(o), dtype=torch.float32)  # noqa: E731
+        flag = lambda b: torch.tensor([bool(b)])  # noqa: E731
+        force = torch.tensor(int(action["force"]), dtype=torch.int64)
+        redundant = torch.as_tensor(np.asarray(action["redundant"]), dtype=torch.float32)
+        r_sk, r_sr = float(info["reward_sk"]), float(info["reward_sr"])
+        # vanilla stores the continuous force it sampled, the other trainers the index's bin centre
+        force_u = action["force_u"] if "force_u" in action else float(force_index_to_continuous(force, self.n_force))
+        return TensorDict(
+            {
+                schema.TD_OBS: as_obs(obs),
+                schema.TD_ACTION_FORCE: force,
+                schema.TD_ACTION_REDUNDANT: redundant,
+                schema.TD_ACTION: torch.cat([torch.tensor([force_u]), redundant]),
+                "next": {
+                    schema.TD_OBS: as_obs(next_obs),
+                    schema.TD_REWARD_SK: torch.tensor([r_sk]),
+                    schema.TD_REWARD_SR: torch.tensor([r_sr]),
+                    schema.TD_REWARD: torch.tensor([r_sk + r_sr]),
+                    schema.TD_TERMINATED: flag(terminated),
+                    schema.TD_TRUNCATED: flag(truncated),
+                    schema.TD_DONE: flag(terminated or truncated),
+                },
+            },
+            batch_size=[],
+        )
+
+    def act(self, obs) -> dict:
+        """A stochastic env action; vanilla also returns the sampled continuous force `force_u`."""
+        if "joint" in self.agents:
+            u = self.agents["joint"].act(obs)
+            return {
+                "force": continuous_to_force_index(u[0], self.n_force),
+                "redundant": u[1:].astype(np.float32),
+                "force_u": float(u[0]),
+            }
+        return self.policy.act(obs)
+
+    def add(self, td: TensorDict) -> None:
+        for n in self.names:
+            self.buffers[n].add(td.select(*_buffer_keys(n)))
+
+    def update_round(self) -> dict[str, float]:
+        """`updates_per_round` updates of every policy, one policy after the other."""
+        out: dict[str, float] = {}
+        for _ in range(self.updates_per_round):
+            for n in self.names:
+                c = self.agents[n].config
+                m = self.agents[n].update(self.replays[n].sample(c.utd * c.batch_size))
+                self.updates[n] += 1
+                out[f"loss_critic_{n}"], out[f"loss_actor_{n}"] = m["loss_critic"], m["loss_actor"]
+        return out
+
+    # checkpoints --------------------------------------------------------------------------------
+    def full_config(self) -> dict:
+        return {
+            "trainer": self.trainer,
+            "policies": list(self.names),
+            "run": dataclasses.asdict(self.run),
+            "agent": dataclasses.asdict(self.agent_config),
+            "update_every": self.update_every,
+            "updates_per_round": self.updates_per_round,
+            "offline_ratio": self.ratios,
+            "object": self.object_name,
+        }
+
+    def weights(self) -> dict[str, torch.Tensor]:
+        return {f"{n}.{k}": v for n, a in self.agents.items() for k, v in a.state_dict().items()}
+
+    def save(self, wall_s: float) -> None:
+        state = {
+            "optimizers": {n: a.optimizer_state_dict() for n, a in self.agents.items()},
+            "step": self.step,
+            "episode": self.episode,
+            "updates": dict(self.updates),
+            "timing": {**self.timing, "prior_wall_s": wall_s},
+            "torch_rng": torch.get_rng_state(),
+        }
+        replay_dir = self.out / "checkpoint_replay"
+        shutil.rmtree(replay_dir, ignore_errors=True)
+        replay_dir.mkdir(parents=True)
+        for n, buffer in self.buffers.items():
+            if len(buffer):
+                buffer.dumps(replay_dir / n)
+        save_checkpoint(self.out / "checkpoint", self.weights(), self.full_config(), state)
+
+    def restore(self) -> None:
+        weights, state = load_checkpoint(self.out / "checkpoint", self.full_config(), self.weights(), ignore=RESUMABLE)
+        for n, a in self.agents.items():
+            a.load_state_dict({k[len(n) + 1:]: v for k, v in weights.items() if k.startswith(n + ".")})
+            a.load_optimizer_state_dict(state["optimizers"][n])
+            if (self.out / "checkpoint_replay" / n).exists():
+                self.buffers[n].loads(self.out / "checkpoint_replay" / n)
+        self.step, self.episode = state["step"], state["episode"]
+        self.updates = dict(state["updates"])
+        self.timing = dict(state["timing"])
+        torch.set_rng_state(state["torch_rng"])
+
+    # the loop -----------------------------------------------------------------------------------
+    def train(self) -> dict:
+        run, out = self.run, self.out
+        if (out / "checkpoint").exists() and not run.resume:
+            raise FileExistsError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
+        if run.resume:
+            if not (out / "checkpoint").exists():
+                raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoint'}")
+            self.restore()
+        out.mkdir(parents=True, exist_ok=True)
+        (out / CONFIG).write_text(json.dumps(self.full_config(), indent=2, default=str) + "\n")
+        save_config(self.agent_config, out / "agent_config.json")
+        log_path = out / "train_log.csv"
+        new_log = not (run.resume and log_path.exists())
+        log_file = log_path.open("w" if new_log else "a", newline="")
+        log = csv.DictWriter(log_file, fieldnames=LOG_FIELDS)
+        if new_log:
+            log.writeheader()
+        prior_wall = self.timing["prior_wall_s"]
+        t0 = time.monotonic()
+        wall = lambda: prior_wall + time.monotonic() - t0  # noqa: E731
+        obs, info = self.env.reset(seed=run.seed + self.episode)
+        start_pos, ret_sk, ret_sr, length, losses = float(info["joint_pos"]), 0.0, 0.0, 0, {}
+        bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
+        try:
+            while self.step < run.steps:
+                t = time.perf_counter()
+                action = self.act(obs)
+                t_act = time.perf_counter()
+                env_action = {"force": action["force"], "redundant": action["redundant"]}
+                next_obs, _, terminated, truncated, info = self.env.step(env_action)
+                t_sim = time.perf_counter()
+                self.add(self.transition(obs, action, next_obs, info, terminated, truncated))
+                self.step += 1
+                ret_sk += float(info["reward_sk"])
+                ret_sr += float(info["reward_sr"])
+                length += 1
+                if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
+                    losses = self.update_round()
+                t_learn = time.perf_counter()
+                self.timing["act_s"] += t_act - t
+                self.timing["sim_s"] += t_sim - t_act
+                self.timing["learn_s"] += t_learn - t_sim
+                if terminated or truncated:
+                    self.episode += 1
+                    pos = float(info["joint_pos"])
+                    row = dict(
+                        episode=self.episode, env_step=self.step, return_sk=ret_sk, return_sr=ret_sr,
+                        length=length, final_joint_pos=pos, articulated=pos - start_pos,
+                        termination=info["termination"], time_s=round(wall(), 3),
+                    )
+                    row.update({k: losses.get(k, "") for k in LOG_FIELDS if k.startswith("loss_")})
+                    log.writerow(row)
+                    log_file.flush()
+                    bar.set_postfix(R_sk=f"{ret_sk:.0f}", R_sr=f"{ret_sr:.0f}", moved=f"{pos - start_pos:.2f}")
+                    obs, info = self.env.reset(seed=run.seed + self.episode)
+                    start_pos, ret_sk, ret_sr, length = float(info["joint_pos"]), 0.0, 0.0, 0
+                else:
+                    obs = next_obs
+                if self.step % run.checkpoint_every == 0:
+                    self.save(wall())
+                bar.update(1)
+        finally:  # also on Ctrl-C: the run can be resumed from where it stopped
+            bar.close()
+            log_file.close()
+            if self.step % run.checkpoint_every:
+                self.save(wall())
+            self.env.close()
+        summary = self.summary(wall())
+        (out / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        return summary
+
+    def summary(self, wall_s: float) -> dict:
+        t = self.timing
+        busy = t["sim_s"] + t["learn_s"] + t["act_s"]
+        return {
+            "trainer": self.trainer,
+            "env": self.run.env,
+            "env_steps": self.step,
+            "episodes": self.episode,
+            "updates": dict(self.updates),
+            "wall_s": wall_s,
+            "env_steps_per_s": self.step / wall_s if wall_s > 0 else float("nan"),
+            "sim_s": t["sim_s"],
+            "learn_s": t["learn_s"],
+            "act_s": t["act_s"],
+            "sim_fraction": t["sim_s"] / busy if busy > 0 else float("nan"),
+            "device": str(self.device),
+        }
+
+
+# --- loading for evaluation ----------------------------------------------------------------------
+def load_policy(method: str, checkpoint: str | Path, env: gym.Env) -> SwRLPolicy:
+    """A deterministic evaluation policy for `method` from a `checkpoint/` folder or its run folder.
+    `swrl-sr` / `swrl-sk` may also come from a full SwRL checkpoint (its S_R / S_K policy alone)."""
+    need = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
+    if method not in need:
+        raise ValueError(f"load_policy handles {', '.join(need)}, not {method!r}")
+    directory = Path(checkpoint)
+    if not (directory / "model.safetensors").exists() and (directory / "checkpoint").is_dir():
+        directory = directory / "checkpoint"
+    if not (directory / CONFIG).is_file():
+        raise FileNotFoundError(f"no SwRL checkpoint in {checkpoint} (train one with `swrl-rlpd train {method}`)")
+    config = json.loads((directory / CONFIG).read_text())
+    have = tuple(config["policies"])
+    missing = [n for n in need[method] if n not in have]
+    if missing:
+        raise ValueError(
+            f"checkpoint {directory} was trained by `train {config['trainer']}` (policies {list(have)}); "
+            f"method {method!r} needs {list(need[method])}"
+        )
+    agent_config = TQCConfig(**{
+        k: tuple(v) if isinstance(v, list) else v for k, v in config["agent"].items()
+    })
+    agents = build_agents(have, env, agent_config, torch.device("cpu"))
+    expected = {f"{n}.{k}": v for n, a in agents.items() for k, v in a.state_dict().items()}
+    weights, _ = load_checkpoint(directory, config, expected)
+    for n, a in agents.items():
+        a.load_state_dict({k[len(n) + 1:]: v for k, v in weights.items() if k.startswith(n + ".")})
+    return SwRLPolicy({n: agents[n] for n in need[method]}, env, deterministic=True)
+
+
+# --- CLI -----------------------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_dataclass_args(parser, SwRLConfig)
+    group = parser.add_argument_group("TQC overrides (default: the preset's values)")
+    for field in ("features", "lstm_hidden", "actor_hidden", "critic_hidden", "n_critics", "n_quantiles",
+                  "drop_per_critic", "batch_size", "utd", "lr", "gamma", "tau", "layer_norm"):
+        typ = {f.name: f for f in dataclasses.fields(TQCConfig)}[field]
+        flag = "--" + field.replace("_", "-")
+        if field in ("actor_hidden", "critic_hidden"):
+            group.add_argument(flag, type=int, nargs="+", default=None)
+        elif field == "layer_norm":
+            group.add_argument(flag, action=argparse.BooleanOptionalAction, default=None)
+        else:
+            group.add_argument(flag, type=type(typ.default), default=None)
+
+
+def config_from_args(args: argparse.Namespace) -> tuple[SwRLConfig, TQCConfig]:
+    run = dataclass_from_args(SwRLConfig, args)
+    agent_fields = {f.name for f in dataclasses.fields(TQCConfig)}
+    overrides = {
+        k: tuple(v) if isinstance(v, list) else v
+        for k, v in vars(args).items()
+        if k in agent_fields and v is not None
+    }
+    return run, agent_config_for(run.preset, **overrides)
+
+
+def main(args: argparse.Namespace) -> int:
+    run, agent_config = config_from_args(args)
+    summary = SwRLTrainer(args.trainer, run, agent_config).train()
+    print(json.dumps(summary))
+    return 0
