@@ -1,0 +1,332 @@
+"""The SwRL Gymnasium env: the FR3 articulates one object under the hybrid force/motion controller.
+
+reset(): draw (or take) a case, build the scene, place the arm at the pre-grasp pose (IK), move in
+along the approach direction with the controller in pure motion mode, close the gripper (a contact
+grasp, nothing welded), then switch to the hybrid selection of the object's decomposition.
+step(action): one 100 Hz policy step = 10 controller ticks. The S_K action changes the force
+magnitude F <- min(F_max, max(0, F + dF * force_scale)), applied along the joint's direction of
+motion; the S_R action is an acceleration in S_R (scaled, integrated by the planner on top of the
+geometric reference). Observation, reward and info as ARCHITECTURE.md "Env".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from swrl_rlpd.envs import observation as obs_layout
+from swrl_rlpd.envs.cases import default_case, make_case, sample_case
+from swrl_rlpd.envs.controller.interface import SimulationDiverged
+from swrl_rlpd.envs.grasp import choose_grasp, solve_ik
+from swrl_rlpd.envs.objects import get_object
+from swrl_rlpd.envs.planner import GeometricPlanner
+from swrl_rlpd.envs.rewards import ContactMonitor, joint_limit_reached, redundant_reward, velocity_reward
+from swrl_rlpd.envs.robot import GRIPPER_MAX, TAU_MAX, RobotIndices, normalise_q
+from swrl_rlpd.envs.scene import CAMERA, build_scene
+from swrl_rlpd.envs.subspaces import decompose
+
+TICK = 0.001
+
+
+@dataclass
+class EnvConfig:
+    # S_K action: delta-F choices. The paper prints (0.1, 0, -0.1, 1); the authors' code uses -1,
+    # the large decrease near joint limits, and so do we.
+    force_deltas: tuple[float, ...] = (0.1, 0.0, -0.1, -1.0)
+    force_scale: float = 5.0  # newtons per unit of delta F, applied once per policy step
+    initial_force: float = 0.0  # N at the start of the articulation phase
+    max_force: float = 150.0  # N; about what the 70 N-per-finger grasp can hold by friction
+    # S_R action: accelerations in [-1, 1] times these scales, integrated by the planner
+    rot_accel_scale: float = 10.0  # rad/s^2 (the authors' value)
+    trans_accel_scale: float = 1.0  # m/s^2
+    max_rot_offset: float = 0.6  # rad, clamp on the accumulated S_R rotation
+    max_trans_offset: float = 0.1  # m, clamp on the accumulated S_R translation
+    max_rot_rate: float = 1.5  # rad/s
+    max_trans_rate: float = 0.25  # m/s
+    # motion gains on the Lambda-weighted error (the authors' Kp 400, Kd 40)
+    kp: float = 400.0
+    kd: float = 40.0
+    policy_ticks: int = 10  # 1 kHz ticks per policy step
+    # rewards and terminations
+    k1: float = 1.0
+    k2: float = 0.1
+    terminal_reward: float = -100.0
+    joint_limit_threshold: float = 0.98  # normalised |q| that ends the episode
+    near_limit_threshold: float = 0.92  # normalised |q| where the Manual rule backs off
+    min_finger_contacts: int = 3  # fewer finger-object contacts than this = not grasped
+    grasp_lost_steps: int = 5  # policy steps without a grasp before "grasp_lost"
+    time_limit: float | None = None  # seconds of articulation; None: the object's default
+    # reset
+    randomise: bool = True  # draw a case per episode; False: the object's default case
+    pregrasp_distance: float = 0.06  # m back from the grasp along the approach direction
+    approach_ticks: int = 250
+    settle_ticks: int = 50
+    close_ticks: int = 200
+    controller: str = "cpp"  # "cpp" (HybridController) or "numpy" (NumpyHybridController)
+    render_width: int = 480
+    render_height: int = 360
+
+
+def _controller_class(name: str):
+    if name == "cpp":
+        from swrl_rlpd.envs.controller import HybridController
+
+        return HybridController
+    if name == "numpy":
+        from swrl_rlpd.envs.controller.numpy_twin import NumpyHybridController
+
+        return NumpyHybridController
+    raise ValueError(f"EnvConfig.controller must be 'cpp' or 'numpy', got {name!r}")
+
+
+class ArticulatedEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+
+    def __init__(self, object_name: str, render_mode: str | None = None, config: EnvConfig | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.config = config = EnvConfig() if config is None else config
+        if len(config.force_deltas) < 1 or config.policy_ticks < 1:
+            raise ValueError("EnvConfig needs at least one force delta and policy_ticks >= 1")
+        self._controller_cls = _controller_class(config.controller)
+        self.decl = get_object(object_name)
+        self.object_name = self.decl.name
+        self.render_mode = render_mode
+        self.velocity_band = self.decl.velocity_band
+        self.case_keys = self.decl.case_keys
+        self.force_deltas = tuple(float(d) for d in config.force_deltas)
+        self.near_limit_threshold = config.near_limit_threshold
+        self.time_limit = self.decl.time_limit if config.time_limit is None else float(config.time_limit)
+        # the split depends only on the joint type and the handle directions, not on the case
+        self.subspaces = decompose(self.decl.joint_type, self.decl.handle(default_case(self.decl)))
+        self.n_redundant = self.subspaces.n_redundant
+        self.dt = config.policy_ticks * TICK
+        self.max_steps = int(round(self.time_limit / self.dt))
+        self.observation_space = gym.spaces.Box(
+            low=np.tile(obs_layout.FRAME_LOW, (obs_layout.HISTORY, 1)),
+            high=np.tile(obs_layout.FRAME_HIGH, (obs_layout.HISTORY, 1)),
+            dtype=np.float32,
+        )
+        self.action_space = gym.spaces.Dict(
+            {
+                "force": gym.spaces.Discrete(len(self.force_deltas)),
+                "redundant": gym.spaces.Box(-1.0, 1.0, (self.n_redundant,), dtype=np.float32),
+            }
+        )
+        self._selection = self.subspaces.selection
+        self._deltas = np.array(self.force_deltas)
+        self._kp, self._kd = np.full(6, config.kp), np.full(6, config.kd)
+        self._zero6 = np.zeros(6)
+        self._renderer = None
+        self._renderer_model = None
+        self.model = self.data = self.controller = None
+        self._done = True
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        unknown = sorted(set(options) - {"case"})
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; the only option is 'case' (a dict of {list(self.case_keys)})")
+        if "case" in options:
+            case = make_case(self.decl, options["case"])
+        elif self.config.randomise:
+            case = sample_case(self.decl, self.np_random)
+        else:
+            case = default_case(self.decl)
+        self.case = case
+        self._build(case)
+        self._grasp(case)
+        self._start_articulation()
+        return self._obs.copy(), self._info(0.0, 0.0, "", False)
+
+    def _build(self, case: dict) -> None:
+        scene = build_scene(self.decl, case)
+        self.scene, self.model = scene, scene.model
+        self.data = mujoco.MjData(self.model)
+        self.robot = RobotIndices.from_model(self.model)
+        self.contacts = ContactMonitor(scene.robot_geom, scene.finger_geom, scene.object_geom)
+        mujoco.mj_forward(self.model, self.data)
+        self.frame_pos = self.data.xpos[scene.frame_body].copy()
+        self.frame_rot = self.data.xmat[scene.frame_body].reshape(3, 3).copy()
+
+    def _grasp(self, case: dict) -> None:
+        m, d, cfg = self.model, self.data, self.config
+        handle = self.decl.handle(case)
+        rot, q_grasp = choose_grasp(
+            m, d, self.robot, self.frame_pos, self.frame_rot, self.decl.joint_type, handle, self.decl.path_probe
+        )
+        grasp_pos = np.asarray(handle.position, dtype=float)
+        pre_pos = grasp_pos - cfg.pregrasp_distance * np.asarray(handle.approach, dtype=float)
+        q_pre, _ = solve_ik(m, d, self.robot, self.frame_pos + self.frame_rot @ pre_pos, self.frame_rot @ rot, q_grasp)
+        d.qpos[:] = m.qpos0
+        d.qpos[self.robot.arm_qpos] = q_pre
+        d.qpos[self.robot.finger_qpos] = GRIPPER_MAX
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        grasp_quat = np.zeros(4)
+        mujoco.mju_mat2Quat(grasp_quat, rot.reshape(9))
+        self.controller = ctrl = self._controller_cls(m, d)
+        ctrl.set_object_frame(self.frame_pos, self.frame_rot)
+        ctrl.set_gains(self._kp, self._kd)
+        ctrl.set_selection(np.ones(6))
+        ctrl.set_gripper(GRIPPER_MAX)
+        ctrl.reset_reference()
+        ctrl.set_target(grasp_pos, grasp_quat, self._zero6, self._zero6, cfg.approach_ticks)
+        ctrl.step(cfg.approach_ticks + cfg.settle_ticks)
+        ctrl.set_gripper(self.decl.grip_close)
+        ctrl.step(cfg.close_ticks)
+        self.planner = GeometricPlanner(
+            self.decl.joint_type, self.subspaces, grasp_pos, grasp_quat, self.dt,
+            cfg.rot_accel_scale, cfg.trans_accel_scale, cfg.max_rot_offset, cfg.max_trans_offset,
+            cfg.max_rot_rate, cfg.max_trans_rate,
+        )
+
+    def _start_articulation(self) -> None:
+        self.controller.set_selection(self._selection)
+        self.force = float(self.config.initial_force)
+        self._prev_redundant = np.zeros(self.n_redundant)
+        self._steps = 0
+        self._no_grasp_steps = 0
+        self._done = False
+        tcp_pos, tcp_rot = self.controller.tcp_pose()
+        self._prev_tcp_coord = self._tcp_coordinate(tcp_pos)
+        self._vel_estimate = 0.0
+        self.n_finger_contacts, _ = self.contacts.measure(self.model, self.data)
+        frame = self._frame(tcp_pos, tcp_rot)
+        self._obs = np.tile(frame, (obs_layout.HISTORY, 1))
+
+    # ------------------------------------------------------------------ step
+    def step(self, action):
+        if self._done:
+            raise RuntimeError("the episode is over (or never started): call reset() before step()")
+        force_index, redundant = self._check_action(action)
+        cfg = self.config
+        self.force = min(cfg.max_force, max(0.0, self.force + self._deltas[force_index] * cfg.force_scale))
+        self.planner.integrate(redundant)
+        d = self.data
+        q = float(d.qpos[self.scene.joint_qpos])
+        qdot = float(d.qvel[self.scene.joint_dof])
+        # aim at where the handle will be at the end of this step
+        pos, quat, vel = self.planner.reference(q + qdot * self.dt, qdot)
+        tcp_pos, _ = self.controller.tcp_pose()
+        wrench = self.planner.force(tcp_pos, self.force)
+        self._steps += 1
+        termination = ""
+        try:
+            self.controller.set_target(pos, quat, vel, wrench, cfg.policy_ticks)
+            self.controller.step(cfg.policy_ticks)
+        except SimulationDiverged:
+            termination = "diverged"
+        if termination:
+            reward_sk = reward_sr = cfg.terminal_reward
+            vel_true = 0.0
+        else:
+            tcp_pos, tcp_rot = self.controller.tcp_pose()
+            coord = self._tcp_coordinate(tcp_pos)
+            delta = coord - self._prev_tcp_coord
+            if self.planner.revolute:
+                delta = (delta + math.pi) % (2 * math.pi) - math.pi
+            self._vel_estimate = delta / self.dt
+            self._prev_tcp_coord = coord
+            frame = self._frame(tcp_pos, tcp_rot)
+            self._obs[:-1] = self._obs[1:]
+            self._obs[-1] = frame
+            self.n_finger_contacts, collision = self.contacts.measure(self.model, d)
+            self._no_grasp_steps = 0 if self.n_finger_contacts >= cfg.min_finger_contacts else self._no_grasp_steps + 1
+            vel_true = float(d.qvel[self.scene.joint_dof])
+            change = float(np.abs(redundant - self._prev_redundant).sum())
+            reward_sk = velocity_reward(vel_true, self.velocity_band)
+            reward_sr = redundant_reward(change, collision, cfg.k1, cfg.k2)
+            if joint_limit_reached(frame[obs_layout.Q_NORM], cfg.joint_limit_threshold):
+                termination = "joint_limit"
+            elif self._no_grasp_steps >= cfg.grasp_lost_steps:
+                termination = "grasp_lost"
+            if termination:
+                reward_sk = reward_sr = cfg.terminal_reward
+        self._prev_redundant[:] = redundant
+        terminated = bool(termination)
+        truncated = not terminated and self._steps >= self.max_steps
+        if truncated:
+            termination = "time_limit"
+        self._done = terminated or truncated
+        info = self._info(reward_sk, reward_sr, termination, truncated)
+        return self._obs.copy(), reward_sk + reward_sr, terminated, truncated, info
+
+    def _check_action(self, action) -> tuple[int, np.ndarray]:
+        if not isinstance(action, dict) or set(action) != {"force", "redundant"}:
+            got = sorted(action) if isinstance(action, dict) else type(action).__name__
+            raise ValueError(f"action must be a dict with keys ['force', 'redundant'], got {got}")
+        force = np.asarray(action["force"])
+        if force.size != 1 or not np.issubdtype(force.dtype, np.integer):
+            raise ValueError(f"action['force'] must be one integer index, got {action['force']!r}")
+        index = int(force.reshape(()))
+        if not 0 <= index < len(self.force_deltas):
+            raise ValueError(f"action['force'] = {index} is out of range: choose 0..{len(self.force_deltas) - 1}")
+        redundant = np.asarray(action["redundant"], dtype=np.float64)
+        if redundant.shape != (self.n_redundant,):
+            raise ValueError(f"action['redundant'] must have shape ({self.n_redundant},), got {redundant.shape}")
+        if not np.all(np.isfinite(redundant)):
+            raise ValueError(f"action['redundant'] must be finite, got {redundant.tolist()}")
+        if np.abs(redundant).max(initial=0.0) > 1.0 + 1e-6:
+            raise ValueError(f"action['redundant'] must lie in [-1, 1], got {redundant.tolist()}")
+        return index, redundant
+
+    # ------------------------------------------------------------------ observation / info
+    def _tcp_coordinate(self, tcp_pos: np.ndarray) -> float:
+        """The object joint coordinate read off the TCP: its angle about {O} z (revolute) or its
+        position along {O} z (prismatic)."""
+        if self.planner.revolute:
+            return math.atan2(tcp_pos[1], tcp_pos[0])
+        return float(tcp_pos[2])
+
+    def _frame(self, tcp_pos: np.ndarray, tcp_rot: np.ndarray) -> np.ndarray:
+        q = self.data.qpos[self.robot.arm_qpos]
+        return obs_layout.make_frame(normalise_q(q), self.controller.torque / TAU_MAX, tcp_pos, tcp_rot, self._vel_estimate)
+
+    def _info(self, reward_sk: float, reward_sr: float, termination: str, truncated: bool) -> dict:
+        d = self.data
+        return {
+            "reward_sk": float(reward_sk),
+            "reward_sr": float(reward_sr),
+            "joint_pos": float(d.qpos[self.scene.joint_qpos]),
+            "joint_vel": float(d.qvel[self.scene.joint_dof]),
+            "joint_vel_estimate": float(self._vel_estimate),
+            "grasped": self.n_finger_contacts >= self.config.min_finger_contacts,
+            "n_finger_contacts": int(self.n_finger_contacts),
+            "manipulability": self.controller.manipulability,
+            "force": float(self.force),
+            "termination": termination,
+            "success": bool(truncated),
+            "case": dict(self.case),
+        }
+
+    # ------------------------------------------------------------------ render
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self.model is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None or self._renderer_model is not self.model:
+            if self._renderer is not None:
+                self._renderer.close()
+            try:
+                self._renderer = mujoco.Renderer(self.model, self.config.render_height, self.config.render_width)
+            except Exception as err:
+                raise RuntimeError(
+                    f"rendering needs an OpenGL backend ({err}); set MUJOCO_GL=egl (GPU) or "
+                    "MUJOCO_GL=osmesa (CPU, needs libOSMesa) before importing mujoco, or use render_mode=None"
+                ) from err
+            self._renderer_model = self.model
+        self._renderer.update_scene(self.data, camera=CAMERA)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
