@@ -21,9 +21,11 @@
     </default>
     <default class="hand">
       <geom type="box" group="0" density="0" contype="1" conaffinity="1" rgba="0.25 0.25 0.25 1"/>
-      <joint type="slide" axis="0 1 0" range="0 0.04" armature="0.1" damping="1"/>
+      <joint type="slide" axis="0 1 0" range="0 0.04" armature="0.1" damping="300"/>
+      <!-- Rubber pads: priority 1 so their stiff contact parameters win against any object, otherwise
+           the 70 N squeeze sinks the soft default contact by millimetres and the grip slides. -->
       <default class="pad">
-        <geom rgba="0.1 0.1 0.1 1"/>
+        <geom rgba="0.1 0.1 0.1 1" priority="1" friction="1 0.005 0.0001" solref="0.004 1" solimp="0.95 0.99 0.001"/>
       </default>
     </default>
   </default>
@@ -153,7 +155,7 @@
     <!-- Stiff PD on the opening like the authors' (kp 30000, kd 10); the tendon force is capped at
          140 N so each finger squeezes with at most 70 N, the Franka Hand's continuous grasp force. -->
     <general name="gripper" tendon="split" ctrlrange="0 0.04" forcerange="-140 140"
-             gainprm="30000" biasprm="0 -30000 -10"/>
+             gaintype="fixed" gainprm="30000" biastype="affine" biasprm="0 -30000 -10"/>
   </actuator>
 
   <keyframe>

@@ -28,6 +28,7 @@ using ArmIdx = std::array<int, kArm>;
 using Vec6 = std::array<double, 6>;
 using Mat6 = std::array<double, 36>;
 using Quat = std::array<double, 4>;  // w x y z
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 // Status codes returned by step() (mirrored in interface.py, which raises SimulationDiverged).
 enum Status { kOk = 0, kBadState = 1, kWarning = 2, kBadTorque = 3 };
@@ -156,14 +157,17 @@ class HybridCore {
   }
   void SetGripper(double width) { gripper_ = width; }
 
-  // New target reached after n_ticks, starting from the reference in force right now.
-  void SetTarget(const std::array<double, 3>& pos, const Quat& quat, const Vec6& vel,
-                 const Vec6& force, int n_ticks) {
+  // New target reached after n_ticks, starting from the reference in force right now. Arrays (not
+  // std::array) because this runs every policy step and numpy arrays then pass without conversion.
+  void SetTarget(const Array& pos, const Array& quat, const Array& vel, const Array& force,
+                 int n_ticks) {
     start_ = current_;
-    for (int i = 0; i < 3; ++i) target_.pos[i] = pos[i];
-    target_.quat = quat;
-    target_.vel = vel;
-    target_.force = force;
+    for (int i = 0; i < 3; ++i) target_.pos[i] = pos.data()[i];
+    for (int i = 0; i < 4; ++i) target_.quat[i] = quat.data()[i];
+    for (int i = 0; i < 6; ++i) {
+      target_.vel[i] = vel.data()[i];
+      target_.force[i] = force.data()[i];
+    }
     n_ticks_ = n_ticks;
     tick_ = 0;
   }

@@ -9,6 +9,7 @@ trusts its inputs, so every check happens here before anything changes.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -46,11 +47,13 @@ class ControllerConfig:
 
 
 def _vector(name: str, value, size: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    # Hot path (set_target runs at 100 Hz per env): a float64 array passes without a copy, and one
+    # dot product tests finiteness (it overflows only for absurd magnitudes beyond 1e150).
+    arr = value if type(value) is np.ndarray and value.dtype == np.float64 else np.asarray(value, dtype=float)
     if arr.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    if not math.isfinite(arr.dot(arr)):
+        raise ValueError(f"{name} must be finite (and below 1e150 in magnitude), got {arr.tolist()}")
     return arr
 
 
@@ -67,7 +70,7 @@ def _rotation(name: str, value) -> np.ndarray:
 
 def _unit_quat(name: str, value) -> np.ndarray:
     quat = _vector(name, value, 4)
-    norm = np.linalg.norm(quat)
+    norm = math.sqrt(quat.dot(quat))
     if abs(norm - 1.0) > 1e-6:
         raise ValueError(f"{name} must be a unit quaternion (w, x, y, z), got norm {norm:.6g}")
     return quat / norm
@@ -151,10 +154,10 @@ class ControllerBase:
     def set_target(self, pos, quat, vel, force, n_ticks: int) -> None:
         """Pose (quat w, x, y, z), twist (v, w) and wrench (f, m) in {O}, reached after n_ticks."""
         args = (
-            _vector("pos", pos, 3).tolist(),
-            _unit_quat("quat", quat).tolist(),
-            _vector("vel", vel, 6).tolist(),
-            _vector("force", force, 6).tolist(),
+            _vector("pos", pos, 3),
+            _unit_quat("quat", quat),
+            _vector("vel", vel, 6),
+            _vector("force", force, 6),
             _ticks("n_ticks", n_ticks),
         )
         self._core.set_target(*args)
