@@ -8,6 +8,7 @@ tests/ on PYTHONPATH.
 
 from __future__ import annotations
 
+import signal
 import time
 
 import gymnasium as gym
@@ -27,10 +28,18 @@ class FakeArticulatedEnv(gym.Env):
     force_deltas = (0.1, 0.0, -0.1, -1.0)
     near_limit_threshold = 0.92
 
-    def __init__(self, max_steps: int = 40, step_sleep: float = 0.0, fail_in_episode: int | None = None):
+    def __init__(
+        self,
+        max_steps: int = 40,
+        step_sleep: float = 0.0,
+        fail_in_episode: int | None = None,
+        sigterm_in_episode: int | None = None,
+    ):
         self.max_steps = max_steps
         self.step_sleep = step_sleep  # lets a test signal a subprocess in the middle of an episode
-        self.fail_in_episode = fail_in_episode  # raise in the middle of this episode (0-based)
+        # in the middle of this episode (0-based): raise, or send SIGTERM to this process
+        self.fail_in_episode = fail_in_episode
+        self.sigterm_in_episode = sigterm_in_episode
         self.episodes_started = 0
         self.observation_space = gym.spaces.Box(
             np.tile(FRAME_LOW, (HISTORY, 1)), np.tile(FRAME_HIGH, (HISTORY, 1)), dtype=np.float32
@@ -73,8 +82,11 @@ class FakeArticulatedEnv(gym.Env):
         return self.window.copy(), self._info()
 
     def step(self, action):
-        if self.episodes_started - 1 == self.fail_in_episode and self.t == self.max_steps // 2:
+        midway = self.t == self.max_steps // 2
+        if midway and self.episodes_started - 1 == self.fail_in_episode:
             raise RuntimeError("fake env failure")
+        if midway and self.episodes_started - 1 == self.sigterm_in_episode:
+            signal.raise_signal(signal.SIGTERM)
         if self.step_sleep:
             time.sleep(self.step_sleep)
         self.force = max(0.0, self.force + self.force_deltas[int(action["force"])])
