@@ -1,0 +1,289 @@
+"""Truncated Quantile Critics (Kuznetsov et al. 2020), continuous and discrete, over TensorDicts.
+
+The whole algorithm is in this file:
+- `quantile_huber_loss` and `truncated_atoms` are the two TQC ingredients;
+- `TQCLoss` (tanh-Gaussian actor) and `DiscreteTQCLoss` (categorical actor, SAC-discrete style) turn a
+  batch of transitions into losses, TorchRL style;
+- `TQCAgent` builds networks, losses and optimizers from the env's spaces and a `TQCConfig`, and
+  exposes `act(obs, deterministic)`, `update(batch) -> metrics` and `state_dict()`.
+
+Batches are TensorDicts with `obs_key`, `action_key` and, under `next`, `obs_key`, `reward_key`,
+`terminated` (see datasets/schema.py). Only `terminated` stops bootstrapping: a truncated episode
+(time limit) still bootstraps from its next observation.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from typing import Optional
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torch import nn
+
+from swrl_rlpd.datasets import schema
+from swrl_rlpd.learners.networks import CategoricalActor, QuantileCritic, TanhGaussianActor, make_features
+
+
+@dataclasses.dataclass
+class TQCConfig:
+    n_critics: int = dataclasses.field(default=5, metadata={"help": "critics in the ensemble (N)"})
+    n_quantiles: int = dataclasses.field(default=25, metadata={"help": "quantiles per critic (M)"})
+    drop_per_critic: int = dataclasses.field(default=2, metadata={"help": "top atoms dropped per critic (d)"})
+    gamma: float = 0.99
+    tau: float = dataclasses.field(default=0.005, metadata={"help": "polyak rate of the target critic"})
+    lr: float = dataclasses.field(default=3e-4, metadata={"help": "Adam lr of actor, critic and temperature"})
+    batch_size: int = 256
+    utd: int = dataclasses.field(default=1, metadata={"help": "critic updates per env step (actor: one)"})
+    features: str = dataclasses.field(default="mlp", metadata={"help": "'mlp' (flattened obs) or 'lstm'"})
+    lstm_hidden: int = 256
+    actor_hidden: tuple[int, ...] = (256, 256)
+    critic_hidden: tuple[int, ...] = (512, 512, 512)
+    layer_norm: bool = dataclasses.field(default=False, metadata={"help": "LayerNorm in hidden layers (RLPD)"})
+    init_alpha: float = dataclasses.field(default=1.0, metadata={"help": "initial entropy temperature"})
+    target_entropy: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "default: -dim(A) (continuous), entropy_scale*log K (discrete)"}
+    )
+    discrete_entropy_scale: float = dataclasses.field(
+        default=0.3, metadata={"help": "discrete target entropy as a fraction of log K"}
+    )
+    obs_key: str = schema.TD_OBS
+    action_key: str = schema.TD_ACTION
+    reward_key: str = schema.TD_REWARD
+
+
+def quantile_huber_loss(quantiles: torch.Tensor, target: torch.Tensor, kappa: float = 1.0) -> torch.Tensor:
+    """Mean quantile Huber loss of `quantiles` [..., B, M] (at tau_i = (i + 0.5) / M) against the
+    target atoms [B, A]; every quantile is compared with every target atom:
+    mean over i, j of |tau_i - 1{target_j < q_i}| * huber_kappa(target_j - q_i) / kappa.
+
+    The [..., B, M, A] pairwise tensor is the cost of TQC on CPU, so it is built with few passes:
+    one fused `huber_loss` and one `where` for the asymmetric weight (about 4x faster than the
+    textbook chain of elementwise ops)."""
+    m = quantiles.shape[-1]
+    tau = ((torch.arange(m, device=quantiles.device, dtype=quantiles.dtype) + 0.5) / m).unsqueeze(-1)
+    pred, atoms = torch.broadcast_tensors(quantiles.unsqueeze(-1), target.unsqueeze(-2))
+    huber = nn.functional.huber_loss(pred, atoms, reduction="none", delta=kappa)
+    weight = torch.where(atoms < pred, 1.0 - tau, tau)
+    return (weight * huber).mean() / kappa
+
+
+def truncated_atoms(quantiles: torch.Tensor, drop_per_critic: int) -> torch.Tensor:
+    """Pool the N critics' atoms of `quantiles` [N, ..., M], sort them and drop the top d*N:
+    returns [..., N * (M - d)]."""
+    n, m = quantiles.shape[0], quantiles.shape[-1]
+    pooled = quantiles.movedim(0, -2).flatten(-2)
+    return pooled.sort(dim=-1).values[..., : n * (m - drop_per_critic)]
+
+
+def _polyak(target: nn.Module, source: nn.Module, tau: float) -> None:
+    with torch.no_grad():
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+
+class _TQCBase(nn.Module):
+    def __init__(self, actor: nn.Module, critic: QuantileCritic, config: TQCConfig, target_entropy: float):
+        super().__init__()
+        self.actor, self.critic, self.config = actor, critic, config
+        self.target_critic = copy.deepcopy(critic).requires_grad_(False)
+        self.log_alpha = nn.Parameter(torch.tensor(math.log(config.init_alpha)))
+        self.target_entropy = target_entropy
+
+    @property
+    def alpha(self) -> torch.Tensor:
+        return self.log_alpha.detach().exp()
+
+    def _critic_frozen(self, *args: torch.Tensor) -> torch.Tensor:
+        """The critic with its parameters detached: the actor loss needs dQ/da, not dQ/dtheta."""
+        params = {k: v.detach() for k, v in self.critic.named_parameters()}
+        return torch.func.functional_call(self.critic, params, args)
+
+    def _unpack(self, td: TensorDict):
+        c = self.config
+        reward = td["next", c.reward_key].reshape(-1, 1)
+        not_done = 1.0 - td["next", schema.TD_TERMINATED].reshape(-1, 1).to(reward.dtype)
+        return td[c.obs_key], td[c.action_key], reward, not_done, td["next", c.obs_key]
+
+    def update_target(self) -> None:
+        _polyak(self.target_critic, self.critic, self.config.tau)
+
+
+class TQCLoss(_TQCBase):
+    """Continuous TQC: actions in [-1, 1]^d."""
+
+    def target(self, td: TensorDict) -> torch.Tensor:
+        """The truncated target atoms [B, N*(M-d)] (no gradient)."""
+        _, _, reward, not_done, next_obs = self._unpack(td)
+        with torch.no_grad():
+            next_action, next_log_prob = self.actor.sample(next_obs)
+            atoms = truncated_atoms(self.target_critic(next_obs, next_action), self.config.drop_per_critic)
+            return reward + self.config.gamma * not_done * (atoms - self.alpha * next_log_prob.unsqueeze(-1))
+
+    def critic_loss(self, td: TensorDict) -> torch.Tensor:
+        obs, action, *_ = self._unpack(td)
+        return quantile_huber_loss(self.critic(obs, action), self.target(td))
+
+    def actor_loss(self, td: TensorDict) -> TensorDict:
+        obs = td[self.config.obs_key]
+        action, log_prob = self.actor.sample(obs)
+        q = self._critic_frozen(obs, action).mean(dim=(0, -1))
+        return TensorDict(
+            loss_actor=(self.alpha * log_prob - q).mean(),
+            loss_alpha=-(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean(),
+            entropy=-log_prob.detach().mean(),
+        )
+
+
+class DiscreteTQCLoss(_TQCBase):
+    """Discrete TQC: a categorical actor, critics with M quantiles per action; the target is the
+    expectation over pi(a'|s') of the truncated pooled atoms of Z(s', a') minus alpha log pi(a'|s')."""
+
+    def target(self, td: TensorDict) -> torch.Tensor:
+        _, _, reward, not_done, next_obs = self._unpack(td)
+        with torch.no_grad():
+            log_pi = torch.log_softmax(self.actor(next_obs), dim=-1)  # [B, K]
+            atoms = truncated_atoms(self.target_critic(next_obs), self.config.drop_per_critic)  # [B, K, A]
+            soft = atoms - self.alpha * log_pi.unsqueeze(-1)
+            next_atoms = (log_pi.exp().unsqueeze(-1) * soft).sum(dim=-2)  # [B, A]
+            return reward + self.config.gamma * not_done * next_atoms
+
+    def critic_loss(self, td: TensorDict) -> torch.Tensor:
+        obs, action, *_ = self._unpack(td)
+        z = self.critic(obs)  # [N, B, K, M]
+        index = action.reshape(1, -1, 1, 1).long().expand(z.shape[0], -1, 1, z.shape[-1])
+        return quantile_huber_loss(z.gather(2, index).squeeze(2), self.target(td))
+
+    def actor_loss(self, td: TensorDict) -> TensorDict:
+        obs = td[self.config.obs_key]
+        log_pi = torch.log_softmax(self.actor(obs), dim=-1)
+        pi = log_pi.exp()
+        q = self._critic_frozen(obs).mean(dim=(0, -1))  # [B, K]
+        entropy = -(pi * log_pi).sum(-1)
+        return TensorDict(
+            loss_actor=(pi * (self.alpha * log_pi - q)).sum(-1).mean(),
+            loss_alpha=-(self.log_alpha * (self.target_entropy - entropy.detach())).mean(),
+            entropy=entropy.detach().mean(),
+        )
+
+
+def _flat_dim(space: gym.spaces.Box) -> int:
+    return int(np.prod(space.shape))
+
+
+class TQCAgent:
+    """One TQC policy for a Box or Discrete action space.
+
+    `act(obs, deterministic)` takes one observation (numpy) and returns an env action;
+    `update(batch)` takes utd * batch_size transitions (policy-space actions: continuous ones in
+    [-1, 1], see `action_to_policy`) and returns float metrics.
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.spaces.Box,
+        action_space: gym.spaces.Box | gym.spaces.Discrete,
+        config: TQCConfig = TQCConfig(),
+        device: str | torch.device = "cpu",
+    ):
+        if config.drop_per_critic >= config.n_quantiles:
+            raise ValueError(
+                f"drop_per_critic={config.drop_per_critic} must be below n_quantiles={config.n_quantiles}"
+            )
+        self.config, self.device = config, torch.device(device)
+        self.discrete = isinstance(action_space, gym.spaces.Discrete)
+        if not self.discrete and not isinstance(action_space, gym.spaces.Box):
+            raise ValueError(f"TQCAgent handles Box or Discrete action spaces, got {action_space}")
+        obs_shape = tuple(observation_space.shape)
+
+        def features():
+            return make_features(config.features, obs_shape, config.lstm_hidden)
+
+        hidden = dict(layer_norm=config.layer_norm)
+        critic_args = (config.n_critics, config.n_quantiles, tuple(config.critic_hidden), config.layer_norm)
+        if self.discrete:
+            n_actions = int(action_space.n)
+            actor = CategoricalActor(features(), n_actions, tuple(config.actor_hidden), **hidden)
+            critic = QuantileCritic(features(), *critic_args, n_actions=n_actions)
+            target_entropy = config.discrete_entropy_scale * math.log(n_actions)
+            loss_cls = DiscreteTQCLoss
+        else:
+            self.low = torch.as_tensor(action_space.low, dtype=torch.float32).flatten()
+            self.high = torch.as_tensor(action_space.high, dtype=torch.float32).flatten()
+            action_dim = _flat_dim(action_space)
+            actor = TanhGaussianActor(features(), action_dim, tuple(config.actor_hidden), **hidden)
+            critic = QuantileCritic(features(), *critic_args, action_dim=action_dim)
+            target_entropy = -float(action_dim)
+            loss_cls = TQCLoss
+        if config.target_entropy is not None:
+            target_entropy = config.target_entropy
+        self.action_space = action_space
+        self.loss = loss_cls(actor, critic, config, target_entropy).to(self.device)
+        adam = dict(lr=config.lr, foreach=True)
+        self.optimizers = {
+            "actor": torch.optim.Adam(self.loss.actor.parameters(), **adam),
+            "critic": torch.optim.Adam(self.loss.critic.parameters(), **adam),
+            "alpha": torch.optim.Adam([self.loss.log_alpha], **adam),
+        }
+
+    # acting -----------------------------------------------------------------------------------
+    @torch.no_grad()
+    def act(self, obs, deterministic: bool = False):
+        x = torch.as_tensor(np.asarray(obs), dtype=torch.float32, device=self.device).unsqueeze(0)
+        if self.discrete:
+            logits = self.loss.actor(x)[0]
+            if deterministic:
+                return int(logits.argmax())
+            return int(torch.multinomial(torch.softmax(logits, -1), 1))
+        a = self.loss.actor.deterministic(x) if deterministic else self.loss.actor.sample(x)[0]
+        a = a[0].cpu()
+        env_action = self.low + (a + 1.0) * 0.5 * (self.high - self.low)
+        return env_action.numpy().reshape(self.action_space.shape)
+
+    def action_to_policy(self, env_action) -> torch.Tensor:
+        """An env action as the learner stores it: the index, or the box mapped to [-1, 1]."""
+        if self.discrete:
+            return torch.as_tensor(int(env_action), dtype=torch.int64)
+        a = torch.as_tensor(np.asarray(env_action), dtype=torch.float32).flatten()
+        return (2.0 * (a - self.low) / (self.high - self.low) - 1.0).clamp(-1.0, 1.0)
+
+    # learning ---------------------------------------------------------------------------------
+    def update(self, batch: TensorDict) -> dict[str, float]:
+        """`utd` critic steps (one target update each) on consecutive batch_size chunks, then one
+        actor and temperature step on the last chunk."""
+        c, loss, opt = self.config, self.loss, self.optimizers
+        n = batch.batch_size[0]
+        if n != c.utd * c.batch_size:
+            raise ValueError(f"update wants utd * batch_size = {c.utd * c.batch_size} transitions, got {n}")
+        batch = batch.to(self.device)
+        for chunk in batch.split(c.batch_size):
+            loss_critic = loss.critic_loss(chunk)
+            opt["critic"].zero_grad(set_to_none=True)
+            loss_critic.backward()
+            opt["critic"].step()
+            loss.update_target()
+        out = loss.actor_loss(chunk)
+        opt["actor"].zero_grad(set_to_none=True)
+        opt["alpha"].zero_grad(set_to_none=True)
+        (out["loss_actor"] + out["loss_alpha"]).backward()
+        opt["actor"].step()
+        opt["alpha"].step()
+        values = torch.stack([loss_critic.detach(), out["loss_actor"].detach(), out["entropy"], loss.alpha])
+        return dict(zip(("loss_critic", "loss_actor", "entropy", "alpha"), values.tolist()))
+
+    # state ------------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        return self.loss.state_dict()
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        self.loss.load_state_dict(state)
+
+    def optimizer_state_dict(self) -> dict:
+        return {name: o.state_dict() for name, o in self.optimizers.items()}
+
+    def load_optimizer_state_dict(self, state: dict) -> None:
+        for name, o in self.optimizers.items():
+            o.load_state_dict(state[name])

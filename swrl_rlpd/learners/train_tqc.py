@@ -1,0 +1,203 @@
+"""`swrl-rlpd train tqc --env <gymnasium id> --steps N --out runs/<name>`: TQC on any Gymnasium env
+with a Box or Discrete action space (online data only), to check the learner on standard tasks.
+
+The run folder holds `config.json`, `log.csv` (one row per finished episode: step, return, losses),
+`eval.json` (deterministic returns at the end) and `checkpoint/` (written every `checkpoint_every`
+steps and at exit, replay buffer included). `--resume` continues from the checkpoint: the episode
+that was running when it was written is dropped and a new one starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import shutil
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tensordict import TensorDict
+from tqdm import tqdm
+
+from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
+from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
+from swrl_rlpd.learners.checkpoint import load_checkpoint, save_checkpoint
+from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
+
+LOG_FIELDS = ("step", "episode", "episode_return", "episode_length", "loss_critic", "loss_actor", "entropy", "alpha", "time_s")
+# fields a resumed run may change; everything else must match the checkpoint
+RESUMABLE = ("run.steps", "run.out", "run.checkpoint_every", "run.resume", "run.device", "run.eval_episodes", "run.quiet")
+
+
+@dataclasses.dataclass
+class TrainTQCConfig:
+    env: str = dataclasses.field(default="Pendulum-v1", metadata={"help": "Gymnasium id (module:Id works)"})
+    steps: int = dataclasses.field(default=20_000, metadata={"help": "total env steps"})
+    out: str = dataclasses.field(default="runs/tqc", metadata={"help": "run folder"})
+    seed: int = 0
+    learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "random-action steps before learning"})
+    buffer_size: int = 1_000_000
+    checkpoint_every: int = 10_000
+    eval_episodes: int = dataclasses.field(default=5, metadata={"help": "deterministic episodes at the end"})
+    device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
+    resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
+    quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _transition(agent: TQCAgent, obs, action, reward, next_obs, terminated, truncated) -> TensorDict:
+    as_obs = lambda o: torch.as_tensor(np.asarray(o), dtype=torch.float32)  # noqa: E731
+    flag = lambda b: torch.tensor([bool(b)])  # noqa: E731
+    return TensorDict(
+        {
+            schema.TD_OBS: as_obs(obs),
+            schema.TD_ACTION: agent.action_to_policy(action),
+            "next": {
+                schema.TD_OBS: as_obs(next_obs),
+                schema.TD_REWARD: torch.tensor([float(reward)]),
+                schema.TD_TERMINATED: flag(terminated),
+                schema.TD_TRUNCATED: flag(truncated),
+                schema.TD_DONE: flag(terminated or truncated),
+            },
+        },
+        batch_size=[],
+    )
+
+
+def evaluate(agent: TQCAgent, env_id: str, episodes: int, seed: int) -> list[float]:
+    """Returns of `episodes` deterministic episodes."""
+    env = gym.make(env_id)
+    returns = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        total, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(agent.act(obs, deterministic=True))
+            total += float(reward)
+            done = terminated or truncated
+        returns.append(total)
+    env.close()
+    return returns
+
+
+def _run_config(run: TrainTQCConfig, agent: TQCConfig) -> dict:
+    return {"run": dataclasses.asdict(run), "agent": dataclasses.asdict(agent)}
+
+
+def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[TQCAgent, dict]:
+    """Train (or resume) one run; returns the agent and a summary dict."""
+    out = Path(run.out)
+    ckpt_dir, replay_dir = out / "checkpoint", out / "checkpoint_replay"
+    if ckpt_dir.exists() and not run.resume:
+        raise FileExistsError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
+    if run.resume and not ckpt_dir.exists():
+        raise FileNotFoundError(f"--resume: no checkpoint in {ckpt_dir}")
+    env = gym.make(run.env)
+    if not isinstance(env.action_space, (gym.spaces.Box, gym.spaces.Discrete)):
+        raise ValueError(
+            f"{run.env} has a {type(env.action_space).__name__} action space; `train tqc` handles Box or "
+            "Discrete (use `train swrl` for the SwRL envs)"
+        )
+    torch.manual_seed(run.seed)
+    env.action_space.seed(run.seed)
+    agent = TQCAgent(env.observation_space, env.action_space, agent_config, resolve_device(run.device))
+    buffer = online_buffer(run.buffer_size, scratch_dir=out / "replay_memmap")
+    replay = MixedReplay(buffer, None, ratio=0.0)
+    config = _run_config(run, agent_config)
+    step, episode, elapsed = 0, 0, 0.0
+    if run.resume:
+        weights, state = load_checkpoint(ckpt_dir, config, agent.state_dict(), ignore=RESUMABLE)
+        agent.load_state_dict(weights)
+        agent.load_optimizer_state_dict(state["optimizers"])
+        step, episode, elapsed = state["step"], state["episode"], state["time_s"]
+        torch.set_rng_state(state["torch_rng"])
+        env.action_space.np_random.bit_generator.state = state["action_space_rng"]
+        buffer.loads(replay_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    save_config(run, out / "run_config.json")
+    save_config(agent_config, out / "agent_config.json")
+
+    def checkpoint() -> None:
+        state = {
+            "optimizers": agent.optimizer_state_dict(),
+            "step": step,
+            "episode": episode,
+            "time_s": elapsed + time.monotonic() - t0,
+            "torch_rng": torch.get_rng_state(),
+            "action_space_rng": env.action_space.np_random.bit_generator.state,
+        }
+        shutil.rmtree(replay_dir, ignore_errors=True)
+        if len(buffer):
+            buffer.dumps(replay_dir)
+        save_checkpoint(ckpt_dir, agent.state_dict(), config, state)
+
+    log_path = out / "log.csv"
+    new_log = not log_path.exists() or not run.resume
+    log_file = log_path.open("w" if new_log else "a", newline="")
+    log = csv.DictWriter(log_file, fieldnames=LOG_FIELDS)
+    if new_log:
+        log.writeheader()
+    batch = agent_config.utd * agent_config.batch_size
+    t0 = time.monotonic()
+    obs, _ = env.reset(seed=run.seed + episode)
+    ep_return, ep_length, metrics = 0.0, 0, {}
+    bar = tqdm(total=run.steps, initial=step, disable=run.quiet, desc=f"tqc {run.env}", unit="step")
+    try:
+        while step < run.steps:
+            action = env.action_space.sample() if step < run.learning_starts else agent.act(obs)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            buffer.add(_transition(agent, obs, action, reward, next_obs, terminated, truncated))
+            ep_return += float(reward)
+            ep_length += 1
+            step += 1
+            if step > run.learning_starts:
+                metrics = agent.update(replay.sample(batch))
+            if terminated or truncated:
+                episode += 1
+                row = dict(step=step, episode=episode, episode_return=ep_return, episode_length=ep_length)
+                row.update({k: metrics.get(k, "") for k in ("loss_critic", "loss_actor", "entropy", "alpha")})
+                row["time_s"] = round(elapsed + time.monotonic() - t0, 3)
+                log.writerow(row)
+                log_file.flush()
+                bar.set_postfix(ret=f"{ep_return:.1f}")
+                obs, _ = env.reset(seed=run.seed + episode)
+                ep_return, ep_length = 0.0, 0
+            else:
+                obs = next_obs
+            if step % run.checkpoint_every == 0:
+                checkpoint()
+            bar.update(1)
+    finally:  # also on Ctrl-C: the run can be resumed from where it stopped
+        bar.close()
+        log_file.close()
+        if step % run.checkpoint_every:  # not just written by the loop
+            checkpoint()
+        env.close()
+    returns = evaluate(agent, run.env, run.eval_episodes, seed=10_000 + run.seed) if run.eval_episodes else []
+    summary = {"step": step, "episodes": episode, "eval_returns": returns,
+               "eval_mean_return": float(np.mean(returns)) if returns else None}
+    (out / "eval.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return agent, summary
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_dataclass_args(parser, TrainTQCConfig)
+    add_dataclass_args(parser, TQCConfig)
+
+
+def main(args: argparse.Namespace) -> int:
+    run = dataclass_from_args(TrainTQCConfig, args)
+    agent_config = dataclass_from_args(TQCConfig, args)
+    _, summary = train(run, agent_config)
+    print(json.dumps(summary))
+    return 0
