@@ -31,10 +31,12 @@ class SimulationDiverged(RuntimeError):
 
 @dataclass
 class ControllerConfig:
-    # Motion gains act on the Lambda-weighted error, i.e. they are accelerations per unit error
-    # (the authors' Kp 400, Kd 40: 20 rad/s, critically damped).
-    kp: tuple[float, ...] = (400.0,) * 6
-    kd: tuple[float, ...] = (40.0,) * 6
+    # Motion gains act on the Lambda-weighted error, i.e. they are accelerations per unit error.
+    # The authors' Kp 400 / Kd 40 (20 rad/s) lag ~5 mm behind a moving target on this model, whose
+    # identified joint friction (frictionloss up to 1.1 N m) theirs lacked; 40 rad/s, critically
+    # damped, keeps the lag near 1 mm.
+    kp: tuple[float, ...] = (1600.0,) * 6
+    kd: tuple[float, ...] = (80.0,) * 6
     selection: tuple[float, ...] = (1.0,) * 6
     # Weak joint-space posture pull, applied only in the null space of the task.
     nullspace_kp: float = 5.0
