@@ -11,6 +11,7 @@ object, case keys, how it was collected, the seeds used) so a dataset can be tra
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import warnings
@@ -114,7 +115,25 @@ def write_episode(dataset, episode: dict[str, np.ndarray], task: str) -> None:
         frame: dict[str, Any] = {name: values[t] for name, values in columns.items()}
         frame["task"] = task
         dataset.add_frame(frame)
-    dataset.save_episode()
+    with _no_image_embedding(dataset):
+        dataset.save_episode()
+
+
+@contextlib.contextmanager
+def _no_image_embedding(dataset):
+    """lerobot 0.4.4's `save_episode` runs `embed_images`, a row-by-row `datasets.map` that only
+    changes image columns; on a state-only dataset it returns its input and costs ~90 % of the write
+    time, so it is skipped while saving such a dataset's episode."""
+    import lerobot.datasets.lerobot_dataset as lerobot_dataset
+
+    has_images = any(ft["dtype"] in ("image", "video") for ft in dataset.features.values())
+    original = lerobot_dataset.embed_images
+    if not has_images:
+        lerobot_dataset.embed_images = lambda hf_dataset: hf_dataset
+    try:
+        yield
+    finally:
+        lerobot_dataset.embed_images = original
 
 
 def discard_partial_episode(dataset) -> None:
