@@ -30,6 +30,7 @@ from swrl_rlpd.envs.scene import CAMERA, build_scene
 from swrl_rlpd.envs.subspaces import decompose
 
 TICK = 0.001
+MAX_DRAWS = 20
 
 
 @dataclass
@@ -134,16 +135,25 @@ class ArticulatedEnv(gym.Env):
         if unknown:
             raise ValueError(f"unknown reset options {unknown}; the only option is 'case' (a dict of {list(self.case_keys)})")
         if "case" in options:
-            case = make_case(self.decl, options["case"])
+            self._set_up(make_case(self.decl, options["case"]))
         elif self.config.randomise:
-            case = sample_case(self.decl, self.np_random)
+            # a drawn case whose start is unusable (the grasp missed, or the arm starts near a joint
+            # limit) is drawn again; an explicit case is always used as given
+            for _ in range(MAX_DRAWS):
+                if self._set_up(sample_case(self.decl, self.np_random)):
+                    break
         else:
-            case = default_case(self.decl)
+            self._set_up(default_case(self.decl))
+        return self._obs.copy(), self._info(0.0, 0.0, "", False)
+
+    def _set_up(self, case: dict) -> bool:
+        """Build, grasp and start the articulation phase; True if the start is usable."""
         self.case = case
         self._build(case)
         self._grasp(case)
         self._start_articulation()
-        return self._obs.copy(), self._info(0.0, 0.0, "", False)
+        start_q = np.abs(self._obs[-1, obs_layout.Q_NORM]).max()
+        return self.n_finger_contacts >= self.config.min_finger_contacts and start_q < self.near_limit_threshold
 
     def _build(self, case: dict) -> None:
         scene = build_scene(self.decl, case)

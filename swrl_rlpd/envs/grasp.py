@@ -39,7 +39,8 @@ def move_along_joint(joint_type: str, pos: np.ndarray, rot: np.ndarray, q: float
     return rz @ pos, rz @ rot
 
 
-def solve_ik(model, data, robot: RobotIndices, pos_w, rot_w, q_init, iterations: int = 150, damping: float = 0.05):
+def solve_ik(model, data, robot: RobotIndices, pos_w, rot_w, q_init, iterations: int = 90, damping: float = 0.05,
+             posture_gain: float = 0.2):
     """Arm joints that put the TCP at (pos_w, rot_w) in the world; returns (q, residual norm).
 
     Leaves data.qpos at the solution (the fingers and the object untouched)."""
@@ -49,7 +50,8 @@ def solve_ik(model, data, robot: RobotIndices, pos_w, rot_w, q_init, iterations:
     lo, hi = Q_MIN + _LIMIT_MARGIN, Q_MAX - _LIMIT_MARGIN
     q = np.clip(np.asarray(q_init, dtype=float), lo, hi)
     err = np.zeros(6)
-    for _ in range(iterations):
+    damping_eye = damping**2 * np.eye(6)
+    for it in range(iterations):
         data.qpos[robot.arm_qpos] = q
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
@@ -58,30 +60,42 @@ def solve_ik(model, data, robot: RobotIndices, pos_w, rot_w, q_init, iterations:
         mujoco.mju_negQuat(quat_err, quat_cur)
         mujoco.mju_mulQuat(quat_err, quat_target, quat_err)
         mujoco.mju_quat2Vel(err[3:], quat_err, 1.0)
-        if np.linalg.norm(err) < 1e-5:
+        # the last third of the iterations converges on the pose alone
+        pull = posture_gain if it < 2 * iterations // 3 else 0.0
+        if pull == 0.0 and err @ err < 1e-10:
             break
         mujoco.mj_jacSite(model, data, jac[:3], jac[3:], robot.tcp_site)
         j = jac[:, robot.arm_dof]
-        q = np.clip(q + j.T @ np.linalg.solve(j @ j.T + damping**2 * np.eye(6), err), lo, hi)
+        j_pinv = j.T @ np.linalg.inv(j @ j.T + damping_eye)
+        step = j_pinv @ err
+        if pull:  # the null-space pull toward READY_Q keeps the elbow up and the joints mid-range
+            posture = pull * (READY_Q - q)
+            step += posture - j_pinv @ (j @ posture)
+        q = np.clip(q + step, lo, hi)
     data.qpos[robot.arm_qpos] = q
     mujoco.mj_kinematics(model, data)
     return q, float(np.linalg.norm(err))
 
 
 def choose_grasp(model, data, robot: RobotIndices, frame_pos, frame_rot, joint_type: str, handle: Handle,
-                 path_probe: tuple[float, ...], tolerance: float = 1e-3):
-    """(rotation in {O}, arm q at the grasp) of the grasp that keeps the arm furthest from its joint
-    limits over the probed path; a grasp whose IK misses the pose scores worst."""
+                 path_probe: tuple[float, ...], limit: float = 0.92, tolerance: float = 1e-3):
+    """(rotation in {O}, arm q at the grasp) of the grasp that gets furthest along the probed path
+    before its IK misses the pose or comes within `limit` (normalised) of a joint limit; ties go to
+    the grasp that stays further from the limits on the way."""
     best = None
     pos = np.asarray(handle.position, dtype=float)
     for rot in grasp_rotations(handle):
-        q_seed, q_grasp, worst = READY_Q, None, 0.0
+        q_seed, q_grasp, reached, worst = READY_Q, None, 0, 0.0
         for q_obj in path_probe or (0.0,):
             p, r = move_along_joint(joint_type, pos, rot, q_obj)
             q_seed, residual = solve_ik(model, data, robot, frame_pos + frame_rot @ p, frame_rot @ r, q_seed)
-            worst = max(worst, float(np.abs(normalise_q(q_seed)).max()) + (1.0 if residual > tolerance else 0.0))
             if q_grasp is None:
                 q_grasp = q_seed
-        if best is None or worst < best[0]:
-            best = (worst, rot, q_grasp)
+            margin = float(np.abs(normalise_q(q_seed)).max())
+            if residual > tolerance or margin > limit:
+                break
+            reached, worst = reached + 1, max(worst, margin)
+        score = (reached, -worst)
+        if best is None or score > best[0]:
+            best = (score, rot, q_grasp)
     return best[1], best[2]

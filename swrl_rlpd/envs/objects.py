@@ -209,8 +209,8 @@ def _door_handle(case: dict) -> Handle:
 
 # ---------------------------------------------------------------- cabinet with drawers
 N_DRAWERS = 4
-DRAWER_PITCH, DRAWER_FRONT = 0.16, (0.14, 0.54)  # front height, width
-CABINET_DEPTH, CABINET_BOTTOM = 0.5, 0.12
+DRAWER_PITCH, DRAWER_FRONT = 0.13, (0.11, 0.54)  # front height, width
+CABINET_DEPTH, CABINET_BOTTOM = 0.5, 0.4
 DRAWER_TRAVEL = 0.5
 DRAWER_JOINT_BELOW_HANDLE = 0.06  # the slide's origin sits below the handle so {O} x is defined
 DRAWER_HANDLE_STANDOFF = 0.045
@@ -334,9 +334,9 @@ OBJECTS: dict[str, ObjectDecl] = {
     "drawer": ObjectDecl(
         name="drawer",
         joint_type="slide",
-        ranges={"x": (0.62, 0.7), "y": (-0.1, 0.1), "yaw": (-0.15, 0.15),
+        ranges={"x": (0.76, 0.84), "y": (-0.1, 0.1), "yaw": (-0.15, 0.15),
                 "drawer": (1, N_DRAWERS), "frictionloss": (0.5, 3.0), "damping": (10.0, 30.0)},
-        defaults={"x": 0.65, "y": 0.0, "yaw": 0.0, "drawer": 2, "frictionloss": 1.0, "damping": 20.0},
+        defaults={"x": 0.8, "y": 0.0, "yaw": 0.0, "drawer": 2, "frictionloss": 1.0, "damping": 20.0},
         velocity_band=(0.4, 0.5),
         time_limit=5.2,
         impratio=20.0,
