@@ -11,6 +11,7 @@ from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
 
 def _run(args: argparse.Namespace) -> int:
     from swrl_rlpd.collect.collector import CollectConfig, CollectionFailed, collect_episodes
+    from swrl_rlpd.datasets.info import articulation_unit
 
     config = dataclass_from_args(CollectConfig, args)
     try:
@@ -31,7 +32,7 @@ def _run(args: argparse.Namespace) -> int:
     print(
         f"collect: wrote {result.episodes_written} episodes ({result.frames_written} frames) to "
         f"{result.root}; {result.total_episodes} episodes in total; mean articulation "
-        f"{result.mean_articulation:.4g}"
+        f"{result.mean_articulation:.4g} {articulation_unit(result.object_name)}"
     )
     return 0
 

@@ -40,10 +40,11 @@ class CollectConfig:
 @dataclass
 class CollectResult:
     root: Path
+    object_name: str
     episodes_written: int
     total_episodes: int
     frames_written: int
-    mean_articulation: float  # mean final articulation (deg, or m) of the episodes written here
+    mean_articulation: float  # mean final articulation of the episodes written here (info.articulation)
     stopped_by: str | None  # None, "SIGINT" or "SIGTERM"
 
 
@@ -238,6 +239,7 @@ def collect_episodes(
 
     result = CollectResult(
         root=root,
+        object_name=object_name,
         episodes_written=written,
         total_episodes=total,
         frames_written=frames,
