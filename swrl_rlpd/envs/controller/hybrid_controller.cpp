@@ -83,23 +83,19 @@ bool Cholesky6(Mat6& a) {
   return true;
 }
 
-// Inverse of a symmetric positive definite 6x6 from its Cholesky factor.
-Mat6 CholeskyInverse(const Mat6& l) {
-  Mat6 inv{};
-  for (int c = 0; c < 6; ++c) {
-    double y[6];
-    for (int i = 0; i < 6; ++i) {
-      double v = (i == c) ? 1.0 : 0.0;
-      for (int k = 0; k < i; ++k) v -= l[6 * i + k] * y[k];
-      y[i] = v / l[6 * i + i];
-    }
-    for (int i = 5; i >= 0; --i) {
-      double v = y[i];
-      for (int k = i + 1; k < 6; ++k) v -= l[6 * k + i] * inv[6 * k + c];
-      inv[6 * i + c] = v / l[6 * i + i];
-    }
+// x = A^-1 b from the Cholesky factor L of A (forward then backward substitution).
+void CholeskySolve(const Mat6& l, const double b[6], double x[6]) {
+  double y[6];
+  for (int i = 0; i < 6; ++i) {
+    double v = b[i];
+    for (int k = 0; k < i; ++k) v -= l[6 * i + k] * y[k];
+    y[i] = v / l[7 * i];
   }
-  return inv;
+  for (int i = 5; i >= 0; --i) {
+    double v = y[i];
+    for (int k = i + 1; k < 6; ++k) v -= l[6 * k + i] * x[k];
+    x[i] = v / l[7 * i];
+  }
 }
 
 struct Reference {
@@ -127,8 +123,9 @@ class HybridCore {
         q_max_(q_max),
         nv_(static_cast<int>(m_->nv)),
         jac_(6 * nv_),
-        jac_o_(6 * nv_),
-        jminv_(6 * nv_) {
+        rhs_(7 * nv_, 0.0),
+        half_(7 * nv_),
+        sqrt_inv_d_(nv_) {
     for (int i = 0; i < 9; ++i) rot_o_[i] = (i % 4 == 0) ? 1.0 : 0.0;
     selection_.fill(1.0);
     kp_.fill(0.0);
@@ -285,37 +282,46 @@ class HybridCore {
   // The control law on the stage data of mj_step1; false if the result is not finite.
   bool Law(Arm& tau) {
     const int nv = nv_;
-    // TCP pose and Jacobian in {O}.
+    // TCP pose and Jacobian in {O}: rows 0-5 of rhs_; row 6 is the posture torque tau0.
     double p[3], r[9];
     TcpInObject(p, r);
     mj_jacSite(m_, d_, jac_.data(), jac_.data() + 3 * nv, site_);
     for (int blk = 0; blk < 2; ++blk) {
       const double* src = jac_.data() + 3 * nv * blk;
-      double* dst = jac_o_.data() + 3 * nv * blk;
+      double* dst = rhs_.data() + 3 * nv * blk;
       for (int i = 0; i < 3; ++i)
         for (int c = 0; c < nv; ++c)
           dst[nv * i + c] = rot_o_[i] * src[c] + rot_o_[3 + i] * src[nv + c] +
                             rot_o_[6 + i] * src[2 * nv + c];
     }
-    // Rows of J M^-1, then A = J M^-1 J^T and J J^T over the arm dofs.
-    mj_solveM(m_, d_, jminv_.data(), jac_o_.data(), 6);
-    double jarm[6][kArm], xarm[6][kArm];
+    Arm tau0;
+    double* tau0_full = rhs_.data() + 6 * nv;  // zero outside the arm dofs
+    for (int j = 0; j < kArm; ++j) {
+      tau0[j] = null_kp_ * (posture_[j] - d_->qpos[arm_qpos_[j]]) - null_kd_ * d_->qvel[arm_dof_[j]];
+      tau0_full[arm_dof_[j]] = tau0[j];
+    }
+    // Half solves h = D^-1/2 L^-T y (M = L^T D L), so that J M^-1 J^T = H H^T and
+    // J M^-1 tau0 = H h0: one call for all seven rows, cheaper than six full solves.
+    for (int c = 0; c < nv; ++c) sqrt_inv_d_[c] = std::sqrt(d_->qLDiagInv[c]);
+    mj_solveM2(m_, d_, half_.data(), rhs_.data(), sqrt_inv_d_.data(), 7);
+    const double* h = half_.data();
+    double jarm[6][kArm];
     for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < kArm; ++j) {
-        jarm[i][j] = jac_o_[nv * i + arm_dof_[j]];
-        xarm[i][j] = jminv_[nv * i + arm_dof_[j]];
-      }
+      for (int j = 0; j < kArm; ++j) jarm[i][j] = rhs_[nv * i + arm_dof_[j]];
     Mat6 a, jjt;
-    for (int i = 0; i < 6; ++i)
+    double y[6];
+    for (int i = 0; i < 6; ++i) {
       for (int k = 0; k <= i; ++k) {
         double s_a = 0, s_j = 0;
-        for (int j = 0; j < kArm; ++j) {
-          s_a += xarm[i][j] * jarm[k][j];
-          s_j += jarm[i][j] * jarm[k][j];
-        }
+        for (int c = 0; c < nv; ++c) s_a += h[nv * i + c] * h[nv * k + c];
+        for (int j = 0; j < kArm; ++j) s_j += jarm[i][j] * jarm[k][j];
         a[6 * i + k] = a[6 * k + i] = s_a;
         jjt[6 * i + k] = jjt[6 * k + i] = s_j;
       }
+      double s_y = 0;
+      for (int c = 0; c < nv; ++c) s_y += h[nv * i + c] * h[6 * nv + c];
+      y[i] = s_y;
+    }
     // Yoshikawa manipulability from the Cholesky factor of J J^T (det = prod(diag)^2).
     manipulability_ = 0.0;
     if (Cholesky6(jjt)) {
@@ -335,7 +341,6 @@ class HybridCore {
       for (int i = 0; i < 6; ++i) chol[7 * i] += max_damping_;
       if (!Cholesky6(chol)) return false;
     }
-    const Mat6 lambda = CholeskyInverse(chol);
 
     // Pose and twist errors in {O}; orientation error on SO(3) as a rotation vector.
     Quat q_cur;
@@ -348,32 +353,16 @@ class HybridCore {
       for (int j = 0; j < kArm; ++j) twist += jarm[i][j] * d_->qvel[arm_dof_[j]];
       v[i] = current_.vel[i] - twist;
     }
-    double u[6], f[6];
-    for (int i = 0; i < 6; ++i) u[i] = selection_[i] * (kp_[i] * e[i] + kd_[i] * v[i]);
-    for (int i = 0; i < 6; ++i) {
-      double s = 0;
-      for (int k = 0; k < 6; ++k) s += lambda[6 * i + k] * u[k];
-      f[i] = s + (1.0 - selection_[i]) * current_.force[i];
-    }
 
-    // Posture torque projected into the dynamically consistent null space: tau0 - J^T Lambda J M^-1 tau0.
-    Arm tau0;
-    for (int j = 0; j < kArm; ++j)
-      tau0[j] = null_kp_ * (posture_[j] - d_->qpos[arm_qpos_[j]]) - null_kd_ * d_->qvel[arm_dof_[j]];
-    double y[6], ly[6];
-    for (int i = 0; i < 6; ++i) {
-      double s = 0;
-      for (int j = 0; j < kArm; ++j) s += xarm[i][j] * tau0[j];
-      y[i] = s;
-    }
-    for (int i = 0; i < 6; ++i) {
-      double s = 0;
-      for (int k = 0; k < 6; ++k) s += lambda[6 * i + k] * y[k];
-      ly[i] = f[i] - s;  // task wrench minus the posture torque's task-space image
-    }
+    // The posture torque tau0 projected into the dynamically consistent null space adds
+    // -J^T Lambda (J M^-1 tau0) to J^T Lambda u: one solve with Lambda^-1 covers both.
+    double w[6], f[6];
+    for (int i = 0; i < 6; ++i) w[i] = selection_[i] * (kp_[i] * e[i] + kd_[i] * v[i]) - y[i];
+    CholeskySolve(chol, w, f);
+    for (int i = 0; i < 6; ++i) f[i] += (1.0 - selection_[i]) * current_.force[i];
     for (int j = 0; j < kArm; ++j) {
       double t = tau0[j] + d_->qfrc_bias[arm_dof_[j]];
-      for (int i = 0; i < 6; ++i) t += jarm[i][j] * ly[i];
+      for (int i = 0; i < 6; ++i) t += jarm[i][j] * f[i];
       if (!std::isfinite(t)) return false;
       tau[j] = std::fmin(tau_max_[j], std::fmax(tau_min_[j], t));
     }
@@ -386,7 +375,7 @@ class HybridCore {
   const int gripper_act_, site_;
   const Arm tau_min_, tau_max_, q_min_, q_max_;
   const int nv_;
-  std::vector<double> jac_, jac_o_, jminv_;  // 6 x nv each, row-major
+  std::vector<double> jac_, rhs_, half_, sqrt_inv_d_;  // row-major: 6, 7, 7 and 1 x nv
 
   double pos_o_[3] = {0, 0, 0};
   double rot_o_[9];

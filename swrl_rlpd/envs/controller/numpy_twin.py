@@ -203,20 +203,20 @@ class NumpyCore:
         if self.w < self.w_threshold:
             damping = self.max_damping * (1.0 - self.w / self.w_threshold) ** 2
         try:
-            np.linalg.cholesky(a + damping * np.eye(6))
-            lam = np.linalg.inv(a + damping * np.eye(6))
+            chol = np.linalg.cholesky(a + damping * np.eye(6))
         except np.linalg.LinAlgError:
-            lam = np.linalg.inv(a + self.max_damping * np.eye(6))
+            chol = np.linalg.cholesky(a + self.max_damping * np.eye(6))
 
         ref = self.current
         q_cur = np.empty(4)
         mujoco.mju_mat2Quat(q_cur, r.reshape(9))
         err = np.concatenate([ref.pos - p, _quat_log(_quat_mul(ref.quat, _conj(q_cur)))])
         verr = ref.vel - jarm @ d.qvel[self.arm_dof]
-        f = lam @ (self.s * (self.kp * err + self.kd * verr)) + (1.0 - self.s) * ref.force
-
         tau0 = self.null_kp * (self.posture - d.qpos[self.arm_qpos]) - self.null_kd * d.qvel[self.arm_dof]
-        tau = tau0 + d.qfrc_bias[self.arm_dof] + jarm.T @ (f - lam @ (xarm @ tau0))
+        # Lambda (S (Kp e + Kd v) - J M^-1 tau0): the motion term and the null-space projection in one solve.
+        w = self.s * (self.kp * err + self.kd * verr) - xarm @ tau0
+        f = np.linalg.solve(chol.T, np.linalg.solve(chol, w)) + (1.0 - self.s) * ref.force
+        tau = tau0 + d.qfrc_bias[self.arm_dof] + jarm.T @ f
         if not np.isfinite(tau).all():
             return None
         return np.clip(tau, self.tau_min, self.tau_max)
