@@ -175,3 +175,10 @@ def test_publish_dry_run_lists_files_and_card(dataset):
     assert ENV in plan["card"] and "swrl-rlpd collect" in plan["card"]
     with pytest.raises(ValueError, match="USER/NAME"):
         publish(dataset, "no-slash", dry_run=True)
+
+
+def test_validate_reports_missing_episode_metadata(copy):
+    shutil.rmtree(copy / "meta" / "episodes")
+    assert validate_dataset(copy) == [
+        "meta/episodes holds no episode metadata (the dataset was never finalized)"
+    ]

@@ -193,13 +193,23 @@ def collect_episodes(
             f"{root} already holds files; pass --resume to append episodes to it, or choose a new --out"
         )
 
-    env = gym.make(config.env, **env_kwargs)
+    try:
+        env = gym.make(config.env, **env_kwargs)
+    except gym.error.Error as err:
+        raise ValueError(f"--env {config.env}: {err}") from err
     base = env.unwrapped
     object_name = str(base.object_name)
     task = lerobot_io.task_for(object_name)
     features = schema.lerobot_features(base.n_redundant, tuple(base.case_keys))
     if resuming:
-        dataset = lerobot_io.open_dataset(root, config.repo_id or None)
+        try:
+            dataset = lerobot_io.open_dataset(root, config.repo_id or None)
+        except Exception as err:  # noqa: BLE001 - lerobot fails in many ways on a damaged dataset
+            env.close()
+            raise ValueError(
+                f"--resume: {root} cannot be opened as a LeRobot dataset ({type(err).__name__}: {err}); "
+                f"`swrl-rlpd dataset validate {root}` lists what is wrong"
+            ) from err
         _check_resume_features(root, lerobot_io.user_features(dataset.features), features)
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)

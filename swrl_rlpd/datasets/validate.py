@@ -119,7 +119,10 @@ def check_episodes(root: Path, frames: dict, info: dict) -> list[str]:
             f"meta/info.json says {info.get('total_episodes')} episodes, the data files hold {len(episode_ids)}"
         )
     boundaries = {}
-    for path in lerobot_io.episode_meta_files(root):
+    meta_files = lerobot_io.episode_meta_files(root)
+    if not meta_files:
+        problems.append("meta/episodes holds no episode metadata (the dataset was never finalized)")
+    for path in meta_files:
         try:
             table = pq.read_table(path, columns=["episode_index", "dataset_from_index", "dataset_to_index"])
         except Exception as err:  # noqa: BLE001 - any failure to read is the finding
@@ -134,7 +137,8 @@ def check_episodes(root: Path, frames: dict, info: dict) -> list[str]:
         rows = np.flatnonzero(frames["episode_index"] == ep)
         label = f"episode {int(ep)}"
         if ep not in boundaries:
-            problems.append(f"{label}: not listed in meta/episodes")
+            if meta_files:
+                problems.append(f"{label}: not listed in meta/episodes")
         elif boundaries[ep] != (int(frames["index"][rows[0]]), int(frames["index"][rows[-1]]) + 1):
             problems.append(
                 f"{label}: meta/episodes says frames {boundaries[ep][0]}..{boundaries[ep][1]}, the data "
