@@ -25,12 +25,15 @@ from swrl_rlpd.envs.grasp import choose_grasp, solve_ik
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
 from swrl_rlpd.envs.rewards import ContactMonitor, joint_limit_reached, redundant_reward, velocity_reward
-from swrl_rlpd.envs.robot import GRIPPER_MAX, TAU_MAX, RobotIndices, normalise_q
+from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, TAU_MAX, RobotIndices
 from swrl_rlpd.envs.scene import CAMERA, build_scene
 from swrl_rlpd.envs.subspaces import decompose
 
 TICK = 0.001
 MAX_DRAWS = 20
+Q_MID = 0.5 * (Q_MIN + Q_MAX)
+Q_INV_HALF_RANGE = 2.0 / (Q_MAX - Q_MIN)  # normalise_q, inlined for the per-step frame
+INV_TAU_MAX = 1.0 / TAU_MAX
 
 
 @dataclass
@@ -122,6 +125,7 @@ class ArticulatedEnv(gym.Env):
         self._deltas = np.array(self.force_deltas)
         self._kp, self._kd = np.full(6, config.kp), np.full(6, config.kd)
         self._zero6 = np.zeros(6)
+        self._frame_buf = np.zeros(obs_layout.FRAME_SIZE, dtype=np.float32)
         self._renderer = None
         self._renderer_model = None
         self.model = self.data = self.controller = None
@@ -269,22 +273,26 @@ class ArticulatedEnv(gym.Env):
         return self._obs.copy(), reward_sk + reward_sr, terminated, truncated, info
 
     def _check_action(self, action) -> tuple[int, np.ndarray]:
-        if not isinstance(action, dict) or set(action) != {"force", "redundant"}:
+        if not isinstance(action, dict) or len(action) != 2 or "force" not in action or "redundant" not in action:
             got = sorted(action) if isinstance(action, dict) else type(action).__name__
             raise ValueError(f"action must be a dict with keys ['force', 'redundant'], got {got}")
-        force = np.asarray(action["force"])
-        if force.size != 1 or not np.issubdtype(force.dtype, np.integer):
-            raise ValueError(f"action['force'] must be one integer index, got {action['force']!r}")
-        index = int(force.reshape(()))
+        force = action["force"]
+        if isinstance(force, (int, np.integer)) and not isinstance(force, bool):
+            index = int(force)
+        else:
+            arr = np.asarray(force)
+            if arr.size != 1 or not np.issubdtype(arr.dtype, np.integer):
+                raise ValueError(f"action['force'] must be one integer index, got {force!r}")
+            index = int(arr.reshape(()))
         if not 0 <= index < len(self.force_deltas):
             raise ValueError(f"action['force'] = {index} is out of range: choose 0..{len(self.force_deltas) - 1}")
         redundant = np.asarray(action["redundant"], dtype=np.float64)
         if redundant.shape != (self.n_redundant,):
             raise ValueError(f"action['redundant'] must have shape ({self.n_redundant},), got {redundant.shape}")
-        if not np.all(np.isfinite(redundant)):
-            raise ValueError(f"action['redundant'] must be finite, got {redundant.tolist()}")
-        if np.abs(redundant).max(initial=0.0) > 1.0 + 1e-6:
-            raise ValueError(f"action['redundant'] must lie in [-1, 1], got {redundant.tolist()}")
+        # NaN fails both comparisons, so one test covers "finite" and "in [-1, 1]"
+        if self.n_redundant and not (redundant.min() >= -1.0 - 1e-6 and redundant.max() <= 1.0 + 1e-6):
+            problem = "finite" if not np.all(np.isfinite(redundant)) else "in [-1, 1]"
+            raise ValueError(f"action['redundant'] must be {problem}, got {redundant.tolist()}")
         return index, redundant
 
     # ------------------------------------------------------------------ observation / info
@@ -296,8 +304,16 @@ class ArticulatedEnv(gym.Env):
         return float(tcp_pos[2])
 
     def _frame(self, tcp_pos: np.ndarray, tcp_rot: np.ndarray) -> np.ndarray:
-        q = self.data.qpos[self.robot.arm_qpos]
-        return obs_layout.make_frame(normalise_q(q), self.controller.torque / TAU_MAX, tcp_pos, tcp_rot, self._vel_estimate)
+        """The observation frame (observation.py layout), written into a reused buffer."""
+        frame = self._frame_buf
+        frame[obs_layout.Q_NORM] = (self.data.qpos[self.robot.arm_qpos] - Q_MID) * Q_INV_HALF_RANGE
+        frame[obs_layout.TAU_SCALED] = self.controller.torque * INV_TAU_MAX
+        frame[obs_layout.TCP_POS] = tcp_pos
+        frame[obs_layout.TCP_ROT] = tcp_rot.reshape(9)
+        frame[obs_layout.JOINT_VEL_ESTIMATE] = self._vel_estimate
+        np.minimum(frame, obs_layout.FRAME_HIGH, out=frame)
+        np.maximum(frame, obs_layout.FRAME_LOW, out=frame)
+        return frame
 
     def _info(self, reward_sk: float, reward_sr: float, termination: str, truncated: bool) -> dict:
         d = self.data

@@ -39,78 +39,82 @@ class GeometricPlanner:
         self.grasp_pos = np.asarray(grasp_pos, dtype=float).copy()
         self.grasp_quat = np.asarray(grasp_quat, dtype=float).copy()
         self.dt = dt
-        redundant = np.array(subspaces.redundant)
-        self._is_rot = redundant >= ROTATION
-        self._axis = np.where(self._is_rot, redundant - ROTATION, redundant)
-        self._scale = np.where(self._is_rot, rot_accel_scale, trans_accel_scale)
-        self._max_offset = np.where(self._is_rot, max_rot_offset, max_trans_offset)
-        self._max_rate = np.where(self._is_rot, max_rot_rate, max_trans_rate)
-        self.offset = np.zeros(len(redundant))
-        self.rate = np.zeros(len(redundant))
-        # scratch buffers, reused every step
-        self._trans = np.zeros(3)
-        self._trans_rate = np.zeros(3)
-        self._rotvec = np.zeros(3)
-        self._rot_rate = np.zeros(3)
+        # per S_R component: (is rotation, {O} axis, accel scale * dt, offset clamp, rate clamp);
+        # n_R <= 3, so plain Python floats beat numpy here
+        self._components = []
+        for index in subspaces.redundant:
+            rot = index >= ROTATION
+            self._components.append(
+                (
+                    rot,
+                    index - ROTATION if rot else index,
+                    (rot_accel_scale if rot else trans_accel_scale) * dt,
+                    max_rot_offset if rot else max_trans_offset,
+                    max_rot_rate if rot else max_trans_rate,
+                )
+            )
+        self.offset = [0.0] * len(self._components)
+        self.rate = [0.0] * len(self._components)
         self._q_off = np.zeros(4)
         self._q_joint = np.zeros(4)
         self._q_tmp = np.zeros(4)
+        self._axis_buf = np.zeros(3)
         self.pos = np.zeros(3)
         self.quat = np.zeros(4)
         self.vel = np.zeros(6)
         self.wrench = np.zeros(6)
 
     def reset(self) -> None:
-        self.offset[:] = 0.0
-        self.rate[:] = 0.0
+        self.offset = [0.0] * len(self._components)
+        self.rate = [0.0] * len(self._components)
 
-    def integrate(self, accel: np.ndarray) -> None:
+    def integrate(self, accel) -> None:
         """Advance the S_R offsets by one policy step under accelerations `accel` in [-1, 1]."""
-        np.clip(self.rate + accel * self._scale * self.dt, -self._max_rate, self._max_rate, out=self.rate)
-        self.offset += self.rate * self.dt
-        hit = np.abs(self.offset) > self._max_offset
-        if hit.any():  # at the clamp the offset stops instead of pushing on
-            np.clip(self.offset, -self._max_offset, self._max_offset, out=self.offset)
-            self.rate[hit] = 0.0
+        dt = self.dt
+        for k, (_, _, scale_dt, max_offset, max_rate) in enumerate(self._components):
+            rate = min(max_rate, max(-max_rate, self.rate[k] + float(accel[k]) * scale_dt))
+            offset = self.offset[k] + rate * dt
+            if abs(offset) > max_offset:  # at the clamp the offset stops instead of pushing on
+                offset, rate = math.copysign(max_offset, offset), 0.0
+            self.offset[k], self.rate[k] = offset, rate
 
     def reference(self, q: float, qdot: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(pos, quat wxyz, twist) in {O} for the object at joint position q moving at qdot."""
-        trans, trans_rate, rotvec, rot_rate = self._trans, self._trans_rate, self._rotvec, self._rot_rate
-        for arr in (trans, trans_rate, rotvec, rot_rate):
-            arr[:] = 0.0
-        for k in range(len(self.offset)):
-            if self._is_rot[k]:
-                rotvec[self._axis[k]] += self.offset[k]
-                rot_rate[self._axis[k]] += self.rate[k]
+        trans, trans_rate, rotvec, rot_rate = [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3
+        for k, (rot, axis, _, _, _) in enumerate(self._components):
+            if rot:
+                rotvec[axis], rot_rate[axis] = self.offset[k], self.rate[k]
             else:
-                trans[self._axis[k]] += self.offset[k]
-                trans_rate[self._axis[k]] += self.rate[k]
-        angle = float(np.linalg.norm(rotvec))
+                trans[axis], trans_rate[axis] = self.offset[k], self.rate[k]
+        angle = math.sqrt(rotvec[0] ** 2 + rotvec[1] ** 2 + rotvec[2] ** 2)
         if angle > 1e-12:
-            mujoco.mju_axisAngle2Quat(self._q_off, rotvec / angle, angle)
+            self._axis_buf[:] = rotvec
+            self._axis_buf /= angle
+            mujoco.mju_axisAngle2Quat(self._q_off, self._axis_buf, angle)
+            mujoco.mju_mulQuat(self._q_tmp, self._q_off, self.grasp_quat)
         else:
-            self._q_off[:] = (1.0, 0.0, 0.0, 0.0)
-        mujoco.mju_mulQuat(self._q_tmp, self._q_off, self.grasp_quat)
-        local = self.grasp_pos + trans
+            self._q_tmp[:] = self.grasp_quat
+        gp = self.grasp_pos
+        lx, ly, lz = gp[0] + trans[0], gp[1] + trans[1], gp[2] + trans[2]
         if self.revolute:
             c, s = math.cos(q), math.sin(q)
-            self.pos[:] = (c * local[0] - s * local[1], s * local[0] + c * local[1], local[2])
+            px, py = c * lx - s * ly, s * lx + c * ly
+            self.pos[:] = (px, py, lz)
             self._q_joint[:] = (math.cos(q / 2), 0.0, 0.0, math.sin(q / 2))
             mujoco.mju_mulQuat(self.quat, self._q_joint, self._q_tmp)
-            v = (c * trans_rate[0] - s * trans_rate[1], s * trans_rate[0] + c * trans_rate[1], trans_rate[2])
-            w = (c * rot_rate[0] - s * rot_rate[1], s * rot_rate[0] + c * rot_rate[1], rot_rate[2])
-            # d/dt of Rz(q) p: qdot z x p, plus the rotated offset rates
+            # d/dt of Rz(q) p is qdot z x p; the offset rates turn with the handle
             self.vel[:] = (
-                -qdot * self.pos[1] + v[0], qdot * self.pos[0] + v[1], v[2],
-                w[0], w[1], qdot + w[2],
+                -qdot * py + c * trans_rate[0] - s * trans_rate[1],
+                qdot * px + s * trans_rate[0] + c * trans_rate[1],
+                trans_rate[2],
+                c * rot_rate[0] - s * rot_rate[1],
+                s * rot_rate[0] + c * rot_rate[1],
+                qdot + rot_rate[2],
             )
         else:
-            self.pos[:] = local
-            self.pos[2] += q
+            self.pos[:] = (lx, ly, lz + q)
             self.quat[:] = self._q_tmp
-            self.vel[:3] = trans_rate
-            self.vel[2] += qdot
-            self.vel[3:] = rot_rate
+            self.vel[:] = (trans_rate[0], trans_rate[1], trans_rate[2] + qdot, rot_rate[0], rot_rate[1], rot_rate[2])
         return self.pos, self.quat, self.vel
 
     def force(self, tcp_pos: np.ndarray, magnitude: float) -> np.ndarray:

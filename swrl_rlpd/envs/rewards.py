@@ -12,8 +12,6 @@ terminal reward instead; the time limit is a truncation, not a failure.
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
@@ -29,26 +27,33 @@ def redundant_reward(action_change_l1: float, collision_penalty: float, k1: floa
 
 
 class ContactMonitor:
-    """Counts finger-object contacts and sums the collision penalty from `data.contact`."""
+    """Counts finger-object contacts and sums the collision penalty from `data.contact`.
+
+    Reads the normal force straight from `efc_force`, which holds it for elliptic friction cones
+    (the scene's setting)."""
+
+    OTHER, GRASP, COLLISION = 0, 1, 2
 
     def __init__(self, robot_geom: np.ndarray, finger_geom: np.ndarray, object_geom: np.ndarray):
-        self.robot_geom, self.finger_geom, self.object_geom = robot_geom, finger_geom, object_geom
-        self._wrench = np.zeros(6)
+        # one lookup per contact instead of several mask operations: kind[g1, g2]
+        grasp = np.outer(finger_geom, object_geom) | np.outer(object_geom, finger_geom)
+        collision = (robot_geom[:, None] | robot_geom[None, :]) & ~grasp
+        self.kind = np.where(grasp, self.GRASP, np.where(collision, self.COLLISION, self.OTHER)).astype(np.int8)
 
     def measure(self, model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, float]:
         """(finger-object contact count, sum of log(1 + normal force) over collisions)."""
-        ncon = data.ncon
-        if ncon == 0:
+        if data.ncon == 0:
             return 0, 0.0
-        geom = data.contact.geom[:ncon]
-        g1, g2 = geom[:, 0], geom[:, 1]
-        grasp = (self.finger_geom[g1] & self.object_geom[g2]) | (self.finger_geom[g2] & self.object_geom[g1])
-        collision = (self.robot_geom[g1] | self.robot_geom[g2]) & ~grasp
-        penalty = 0.0
-        for i in np.flatnonzero(collision):
-            mujoco.mj_contactForce(model, data, int(i), self._wrench)
-            penalty += math.log1p(abs(self._wrench[0]))
-        return int(grasp.sum()), penalty
+        contact = data.contact
+        geom = contact.geom
+        kind = self.kind[geom[:, 0], geom[:, 1]]
+        n_grasp = int(np.count_nonzero(kind == self.GRASP))
+        collision = kind == self.COLLISION
+        if not collision.any():
+            return n_grasp, 0.0
+        address = contact.efc_address[collision]
+        forces = data.efc_force[address[address >= 0]]
+        return n_grasp, float(np.log1p(np.abs(forces)).sum())
 
 
 def joint_limit_reached(q_norm: np.ndarray, threshold: float) -> bool:

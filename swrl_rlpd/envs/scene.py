@@ -13,6 +13,15 @@ from swrl_rlpd.envs.robot import FINGER_BODIES, load_robot_spec
 
 OBJECT_JOINT = "object_joint"
 CAMERA = "overview"
+CAMERA_POS, CAMERA_TARGET = np.array([0.15, -1.6, 1.2]), np.array([0.55, 0.0, 0.45])
+
+
+def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
+    """MuJoCo camera xyaxes (right, up) for a camera at pos looking at target, z up."""
+    forward = (target - pos) / np.linalg.norm(target - pos)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    return [*right, *np.cross(right, forward)]
 
 
 @dataclass(frozen=True)
@@ -42,7 +51,7 @@ def build_scene(decl: ObjectDecl, case: dict) -> Scene:
     )
     world.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1], diffuse=[0.7, 0.7, 0.7])
     world.add_light(pos=[-0.5, 0.8, 2.0], dir=[0.3, -0.4, -1], diffuse=[0.3, 0.3, 0.3])
-    world.add_camera(name=CAMERA, pos=[1.7, -1.3, 1.3], xyaxes=[0.6, 0.8, 0, -0.3, 0.22, 0.93])
+    world.add_camera(name=CAMERA, pos=CAMERA_POS, xyaxes=_look_at(CAMERA_POS, CAMERA_TARGET))
     frame_name = decl.build(world, case)
     model = spec.compile()
 
