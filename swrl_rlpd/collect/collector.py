@@ -19,10 +19,11 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
 
 import swrl_rlpd
 from swrl_rlpd.collect.manual import ManualPolicy
-from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
 
 
@@ -107,7 +108,8 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
     case_keys = tuple(base.case_keys)
     obs, info = env.reset(seed=seed)
     policy.reset()
-    rows: dict[str, list] = {name: [] for name in schema.lerobot_features(base.n_redundant, case_keys)}
+    features = schema.lerobot_features(base.n_redundant, case_keys)
+    rows: dict[str, list] = {name: [] for name in features}
     done = False
     while not done:
         action = policy.act(obs)
@@ -128,7 +130,6 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
         rows[schema.OBJECT_JOINT_VEL].append([info["joint_vel"]])
         rows[schema.CASE_PARAMS].append([info["case"][k] for k in case_keys])
         obs = next_obs
-    features = schema.lerobot_features(base.n_redundant, case_keys)
     return {name: np.asarray(rows[name], dtype=features[name]["dtype"]) for name in features}
 
 
@@ -137,24 +138,24 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
 _worker: dict = {}
 
 
-def _init_worker(env_id: str, env_kwargs: dict) -> None:
+def _init_worker(env_id: str, env_kwargs: dict, policy_factory) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer decides when to stop, not the workers
     _worker["env"] = gym.make(env_id, **env_kwargs)
-    _worker["policy"] = ManualPolicy(_worker["env"])
+    _worker["policy"] = policy_factory(_worker["env"])
 
 
 def _worker_episode(seed: int) -> dict[str, np.ndarray]:
     return run_episode(_worker["env"], _worker["policy"], seed)
 
 
-def _episode_stream(config: CollectConfig, env, env_kwargs: dict, seeds: list[int], stack):
+def _episode_stream(config: CollectConfig, env, env_kwargs: dict, policy_factory, seeds: list[int], stack):
     """Finished episodes in seed order: from this process, or from a pool of worker processes."""
     if config.workers <= 1:
-        policy = ManualPolicy(env)
+        policy = policy_factory(env)
         return (run_episode(env, policy, s) for s in seeds)
     # spawn: each worker builds its own MuJoCo env from scratch instead of inheriting ours
     pool = mp.get_context("spawn").Pool(
-        config.workers, initializer=_init_worker, initargs=(config.env, env_kwargs)
+        config.workers, initializer=_init_worker, initargs=(config.env, env_kwargs, policy_factory)
     )
     stack.callback(pool.terminate)  # on any exit: the episodes still in flight are dropped
     return pool.imap(_worker_episode, seeds)
@@ -164,25 +165,26 @@ def _check_resume_features(root: Path, existing: dict, expected: dict) -> None:
     def norm(fts):
         return {k: (v["dtype"], tuple(v["shape"]), list(v.get("names") or [])) for k, v in fts.items()}
 
-    if norm(existing) != norm(expected):
+    have, want = norm(existing), norm(expected)
+    differing = sorted(k for k in set(have) | set(want) if have.get(k) != want.get(k))
+    if differing:
         raise ValueError(
             f"--resume: {root} was written with other features than this env produces "
-            f"(dataset: {sorted(norm(existing).items())}, env: {sorted(norm(expected).items())}); "
-            "resume it with the env it was collected with"
+            f"({differing} differ); resume it with the env it was collected with"
         )
 
 
 def collect_episodes(
-    config: CollectConfig, env_kwargs: dict | None = None, progress: bool = True
+    config: CollectConfig,
+    env_kwargs: dict | None = None,
+    progress: bool = True,
+    policy_factory=ManualPolicy,
 ) -> CollectResult:
-    """Collect `config.episodes` Manual-controller episodes into the LeRobot dataset `config.out`.
+    """Collect `config.episodes` episodes of `policy_factory(env)` (the Manual controller by
+    default; a picklable callable when workers > 1) into the LeRobot dataset `config.out`.
 
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
-    from tqdm import tqdm
-
-    from swrl_rlpd.datasets import lerobot_io
-
     env_kwargs = dict(env_kwargs or {})
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
@@ -220,7 +222,7 @@ def collect_episodes(
     bar = tqdm(total=config.episodes, unit="ep", desc=f"collect {object_name}", disable=not progress)
     try:
         with contextlib.ExitStack() as stack, _SignalGuard() as guard:
-            episodes = _episode_stream(config, env, env_kwargs, seeds, stack)
+            episodes = _episode_stream(config, env, env_kwargs, policy_factory, seeds, stack)
             for episode in episodes:
                 with guard.deferred():  # a signal now waits until the episode is on disk
                     try:
@@ -245,7 +247,7 @@ def collect_episodes(
         if total == 0:
             shutil.rmtree(root)  # lerobot cannot open a dataset without episodes: leave nothing
         else:
-            _record_collection(root, config, base, seeds[:written], env_kwargs, resuming)
+            _record_collection(root, config, base, policy_factory, seeds[:written], env_kwargs, resuming)
 
     result = CollectResult(
         root=root,
@@ -269,9 +271,7 @@ def command_line(config: CollectConfig) -> str:
     )
 
 
-def _record_collection(root: Path, config: CollectConfig, base, seeds, env_kwargs, resuming) -> None:
-    from swrl_rlpd.datasets import lerobot_io
-
+def _record_collection(root: Path, config: CollectConfig, base, policy_factory, seeds, env_kwargs, resuming) -> None:
     meta = lerobot_io.read_collection_meta(root) if resuming else {}
     meta.update(
         env_id=config.env,
@@ -281,7 +281,7 @@ def _record_collection(root: Path, config: CollectConfig, base, seeds, env_kwarg
         task=lerobot_io.task_for(str(base.object_name)),
         n_redundant=int(base.n_redundant),
         case_keys=list(base.case_keys),
-        controller="manual (swrl_rlpd.collect.manual.ManualPolicy)",
+        controller=f"{policy_factory.__module__}.{policy_factory.__qualname__}",
     )
     meta["commands"] = list(meta.get("commands", [])) + [command_line(config)]
     meta["seeds"] = list(meta.get("seeds", [])) + [int(s) for s in seeds]

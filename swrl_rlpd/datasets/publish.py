@@ -15,7 +15,11 @@ from swrl_rlpd.datasets.info import dataset_summary
 
 # What lerobot's push_to_hub leaves out of the upload (it ignores the images/ folder).
 IGNORED = ("images/*",)
-TAGS = ["swrl-rlpd", "fr3", "mujoco", "articulated-objects", "manual-controller"]
+TAGS = ["swrl-rlpd", "fr3", "mujoco", "articulated-objects"]
+MANUAL_RULE = (
+    ", the paper's Manual baseline: S_R held at the initial grasp pose, the force stepped by the "
+    "object's velocity band and cut near the joint limits"
+)
 
 
 def files_to_upload(root: str | Path) -> list[str]:
@@ -27,6 +31,7 @@ def files_to_upload(root: str | Path) -> list[str]:
 def card_description(root: str | Path) -> str:
     summary = dataset_summary(root)
     collection = lerobot_io.read_collection_meta(root)
+    controller = str(collection.get("controller", "unknown"))
     commands = collection.get("commands") or [
         c for source in collection.get("merged_from", []) for c in source.get("commands", [])
     ]
@@ -36,8 +41,7 @@ def card_description(root: str | Path) -> str:
         "",
         f"- Environment: `{summary['env_id']}` (swrl-rlpd {collection.get('env_version', 'unknown')}), "
         f"object `{summary['object']}`",
-        f"- Collected with: {collection.get('controller', 'unknown')}: S_R held at the initial grasp "
-        "pose, the force stepped by the object's velocity band and cut near the joint limits",
+        f"- Collected with: `{controller}`" + (MANUAL_RULE if controller.endswith("ManualPolicy") else ""),
         f"- {summary['episodes']} episodes, {summary['frames']} frames at {summary['fps']} Hz; "
         f"success rate {summary['success_rate']:.1%}; mean articulation "
         f"{summary['mean_articulation']:.4g} {summary['articulation_unit']}",
