@@ -9,7 +9,7 @@ split is derived from them in `subspaces.py`, never written here.
 
 Object geoms use contype 2 / conaffinity 1: they touch the robot (contype 1) but not each other, so a
 drawer does not rub its cabinet (the joint range does that job) and a valve stem does not fight its
-wheel.
+wheel. They also carry margin = gap = 2 mm (see CONTACT_MARGIN).
 """
 
 from __future__ import annotations
@@ -22,6 +22,9 @@ import mujoco
 import numpy as np
 
 CONTYPE, CONAFFINITY = 2, 1
+# margin = gap: contacts closer than this are reported in data.contact but exert no force, so the
+# grasp count does not flicker when the stiff gripper PD bounces a pad off the handle for a tick
+CONTACT_MARGIN = 0.002
 RIM_SEGMENTS = 32
 METAL = (0.55, 0.57, 0.6, 1.0)
 RED = (0.75, 0.12, 0.1, 1.0)
@@ -80,7 +83,8 @@ def _quat(rot: np.ndarray) -> np.ndarray:
 
 def _geom(body, kind, rgba, **kwargs):
     return body.add_geom(
-        type=kind, rgba=rgba, contype=CONTYPE, conaffinity=CONAFFINITY, **kwargs
+        type=kind, rgba=rgba, contype=CONTYPE, conaffinity=CONAFFINITY, margin=CONTACT_MARGIN,
+        gap=CONTACT_MARGIN, **kwargs
     )
 
 

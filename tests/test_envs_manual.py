@@ -1,0 +1,56 @@
+"""The envs are tuned so the paper's Manual rule works: force up below the velocity band, down above
+it, the large decrease near joint limits, S_R held. A tiny inline version of the rule checks it."""
+
+import math
+
+import numpy as np
+
+from swrl_rlpd.bench.env import run as bench_run
+from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
+
+
+def manual_episode(env, **reset_kwargs):
+    obs, info = env.reset(**reset_kwargs)
+    lo, hi = env.velocity_band
+    hold = np.zeros(env.n_redundant, dtype=np.float32)
+    while True:
+        velocity = info["joint_vel_estimate"]
+        index = 0 if velocity < lo else (2 if velocity > hi else 1)
+        if np.abs(obs[-1, :7]).max() > env.near_limit_threshold:
+            index = 3
+        obs, _, terminated, truncated, info = env.step({"force": index, "redundant": hold})
+        if terminated or truncated:
+            return info
+
+
+def test_manual_rule_turns_the_handwheel_past_120_degrees_on_average():
+    env = ArticulatedEnv("handwheel")
+    angles = [manual_episode(env, seed=seed)["joint_pos"] for seed in range(10)]
+    assert np.mean(angles) > math.radians(120)
+
+
+def test_manual_rule_opens_the_default_drawer_past_20_cm():
+    env = ArticulatedEnv("drawer", config=EnvConfig(randomise=False))
+    assert manual_episode(env, seed=0)["joint_pos"] > 0.2
+
+
+def test_manual_rule_reaches_the_velocity_band():
+    # within about a second the rule's force brings the default handwheel into its band
+    env = ArticulatedEnv("handwheel", config=EnvConfig(randomise=False, time_limit=1.5))
+    obs, info = env.reset(seed=0)
+    lo, hi = env.velocity_band
+    in_band = []
+    for _ in range(150):
+        velocity = info["joint_vel_estimate"]
+        obs, _, _, _, info = env.step({"force": 0 if velocity < lo else (2 if velocity > hi else 1), "redundant": np.zeros(2)})
+        in_band.append(info["reward_sk"] == 1.0)
+    assert any(in_band[:120]) and np.mean(in_band[-50:]) > 0.5
+
+
+def test_env_benchmark_reports_rates_and_ratio():
+    result = bench_run(quick=True)
+    for name in ("handwheel", "lever", "door", "drawer"):
+        assert result[f"{name}.env_steps_per_s"] > 0 and result[f"{name}.physics_bound_steps_per_s"] > 0
+        expected = result[f"{name}.env_steps_per_s"] / result[f"{name}.physics_bound_steps_per_s"]
+        assert abs(result[f"{name}.ratio"] - expected) < 0.01
+    assert {"env_steps_per_s", "physics_bound_steps_per_s", "ratio"} <= set(result)
