@@ -64,10 +64,6 @@ class GeometricPlanner:
         self.vel = np.zeros(6)
         self.wrench = np.zeros(6)
 
-    def reset(self) -> None:
-        self.offset = [0.0] * len(self._components)
-        self.rate = [0.0] * len(self._components)
-
     def integrate(self, accel) -> None:
         """Advance the S_R offsets by one policy step under accelerations `accel` in [-1, 1]."""
         dt = self.dt

@@ -30,7 +30,6 @@ class Scene:
     frame_body: int  # body whose frame is {O}
     joint_qpos: int  # qpos address of the object joint
     joint_dof: int
-    joint_range: tuple[float, float] | None  # None for an unlimited hinge
     # per-geom masks, for contact classification
     robot_geom: np.ndarray
     finger_geom: np.ndarray
@@ -66,7 +65,6 @@ def build_scene(decl: ObjectDecl, case: dict) -> Scene:
         frame_body=frame_body,
         joint_qpos=int(model.jnt_qposadr[joint]),
         joint_dof=int(model.jnt_dofadr[joint]),
-        joint_range=tuple(model.jnt_range[joint]) if model.jnt_limited[joint] else None,
         robot_geom=robot_geom,
         finger_geom=np.isin(model.geom_bodyid, fingers),
         object_geom=~robot_geom & (model.geom_bodyid != 0),
