@@ -24,7 +24,8 @@ pybind11_add_module(_hybrid_controller MODULE swrl_rlpd/envs/controller/hybrid_c
 target_include_directories(_hybrid_controller PRIVATE "${MUJOCO_PKG_DIR}/include")
 target_link_directories(_hybrid_controller PRIVATE "${MUJOCO_PKG_DIR}")
 target_link_libraries(_hybrid_controller PRIVATE "-l:${MUJOCO_SONAME}")
-target_compile_options(_hybrid_controller PRIVATE -O3 -Wall)
+# -fno-math-errno: sqrt inlines to one instruction (errno is never read; isfinite still works).
+target_compile_options(_hybrid_controller PRIVATE -O3 -Wall -fno-math-errno)
 # The build-time mujoco lives in a temporary build environment: resolve the library at run time
 # from the installed site-packages/mujoco next to swrl_rlpd (and the package imports mujoco first).
 set_target_properties(_hybrid_controller PROPERTIES

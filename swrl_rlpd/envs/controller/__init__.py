@@ -9,7 +9,7 @@ from __future__ import annotations
 import mujoco  # noqa: F401  (loads libmujoco for the extension)
 
 from swrl_rlpd.envs.controller import _hybrid_controller
-from swrl_rlpd.envs.controller.interface import ControllerBase, ControllerConfig, SimulationDiverged
+from swrl_rlpd.envs.controller.interface import ControllerBase, ControllerConfig, SimulationDiverged, check_ticks
 from swrl_rlpd.envs.controller.numpy_twin import NumpyHybridController
 
 __all__ = ["HybridController", "NumpyHybridController", "ControllerConfig", "SimulationDiverged"]
@@ -20,3 +20,8 @@ class HybridController(ControllerBase):
 
     def _make_core(self, model, data, *args):
         return _hybrid_controller.HybridCore(model._address, data._address, *args)
+
+    def set_target(self, pos, quat, vel, force, n_ticks: int) -> None:
+        # The hot path (100 Hz per env): the C++ core checks the arrays itself, with the same
+        # ValueErrors as ControllerBase.set_target, at a fraction of the cost.
+        self._core.set_target(pos, quat, vel, force, check_ticks("n_ticks", n_ticks))

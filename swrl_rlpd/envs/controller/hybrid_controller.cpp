@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace py = pybind11;
@@ -154,19 +155,30 @@ class HybridCore {
   }
   void SetGripper(double width) { gripper_ = width; }
 
-  // New target reached after n_ticks, starting from the reference in force right now. Arrays (not
-  // std::array) because this runs every policy step and numpy arrays then pass without conversion.
+  // New target reached after n_ticks, starting from the reference in force right now. This runs
+  // every policy step, so it checks its own arrays (a ValueError naming the argument, nothing
+  // changed) instead of paying for the checks in Python; n_ticks is checked by the wrapper.
   void SetTarget(const Array& pos, const Array& quat, const Array& vel, const Array& force,
                  int n_ticks) {
+    CheckVector("pos", pos, 3);
+    CheckVector("quat", quat, 4);
+    CheckVector("vel", vel, 6);
+    CheckVector("force", force, 6);
+    const double* q = quat.data();
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (std::fabs(norm - 1.0) > 1e-6)
+      throw py::value_error("quat must be a unit quaternion (w, x, y, z), got norm " +
+                            std::to_string(norm));
     start_ = current_;
     for (int i = 0; i < 3; ++i) target_.pos[i] = pos.data()[i];
-    for (int i = 0; i < 4; ++i) target_.quat[i] = quat.data()[i];
+    for (int i = 0; i < 4; ++i) target_.quat[i] = q[i] / norm;
     for (int i = 0; i < 6; ++i) {
       target_.vel[i] = vel.data()[i];
       target_.force[i] = force.data()[i];
     }
     n_ticks_ = n_ticks;
     tick_ = 0;
+    reached_ = false;
   }
 
   // Reference := the current TCP pose in {O}, zero twist and wrench.
@@ -180,6 +192,7 @@ class HybridCore {
     start_ = target_ = current_ = ref;
     n_ticks_ = 1;
     tick_ = 1;
+    reached_ = true;
   }
 
   // n physics ticks with the law applied at each; returns (status, ticks done).
@@ -195,8 +208,7 @@ class HybridCore {
     };
     for (int t = 0; t < n_ticks; ++t) {
       mj_step1(m_, d_);
-      if (warned()) return Fail(kWarning, t);
-      if (!StateFinite()) return Fail(kBadState, t);
+      if (warned()) return Fail(kWarning, t);  // mj_step1 checked qpos and qvel
       AdvanceReference();
       Arm tau;
       if (!Law(tau)) return Fail(kBadTorque, t);
@@ -246,6 +258,21 @@ class HybridCore {
     return out;
   }
 
+  // Same wording as interface.py's checks, e.g. "pos must have shape (3,), got shape (2,)".
+  static void CheckVector(const char* name, const Array& a, int size) {
+    if (a.ndim() != 1 || a.shape(0) != size) {
+      std::string shape;
+      for (int i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+      if (a.ndim() == 1) shape += ",";
+      throw py::value_error(std::string(name) + " must have shape (" + std::to_string(size) +
+                            ",), got shape (" + shape + ")");
+    }
+    for (int i = 0; i < size; ++i)
+      if (!std::isfinite(a.data()[i]))
+        throw py::value_error(std::string(name) + " must be finite, got a non-finite value at index " +
+                              std::to_string(i));
+  }
+
   std::pair<int, int> Fail(int status, int tick) {
     tau_.fill(0.0);
     for (int j = 0; j < kArm; ++j) d_->ctrl[arm_act_[j]] = 0.0;
@@ -269,7 +296,9 @@ class HybridCore {
   }
 
   void AdvanceReference() {
+    if (tick_ == n_ticks_ && reached_) return;  // holding the target: current_ is already it
     if (tick_ < n_ticks_) ++tick_;
+    reached_ = tick_ == n_ticks_;
     const double a = static_cast<double>(tick_) / n_ticks_;
     for (int i = 0; i < 3; ++i) current_.pos[i] = start_.pos[i] + a * (target_.pos[i] - start_.pos[i]);
     current_.quat = Slerp(start_.quat, target_.quat, a);
@@ -304,22 +333,28 @@ class HybridCore {
     // J M^-1 tau0 = H h0: one call for all seven rows, cheaper than six full solves.
     for (int c = 0; c < nv; ++c) sqrt_inv_d_[c] = std::sqrt(d_->qLDiagInv[c]);
     mj_solveM2(m_, d_, half_.data(), rhs_.data(), sqrt_inv_d_.data(), 7);
-    const double* h = half_.data();
-    double jarm[6][kArm];
-    for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < kArm; ++j) jarm[i][j] = rhs_[nv * i + arm_dof_[j]];
+    // h is zero outside the arm dofs (L^-T only mixes a dof with its descendants, the fingers,
+    // whose rows are zero), so all products run over the 7 arm columns.
+    double jarm[6][kArm], harm[7][kArm];
+    for (int j = 0; j < kArm; ++j) {
+      const int c = arm_dof_[j];
+      for (int i = 0; i < 6; ++i) jarm[i][j] = rhs_[nv * i + c];
+      for (int i = 0; i < 7; ++i) harm[i][j] = half_[nv * i + c];
+    }
     Mat6 a, jjt;
     double y[6];
     for (int i = 0; i < 6; ++i) {
       for (int k = 0; k <= i; ++k) {
         double s_a = 0, s_j = 0;
-        for (int c = 0; c < nv; ++c) s_a += h[nv * i + c] * h[nv * k + c];
-        for (int j = 0; j < kArm; ++j) s_j += jarm[i][j] * jarm[k][j];
+        for (int j = 0; j < kArm; ++j) {
+          s_a += harm[i][j] * harm[k][j];
+          s_j += jarm[i][j] * jarm[k][j];
+        }
         a[6 * i + k] = a[6 * k + i] = s_a;
         jjt[6 * i + k] = jjt[6 * k + i] = s_j;
       }
       double s_y = 0;
-      for (int c = 0; c < nv; ++c) s_y += h[nv * i + c] * h[6 * nv + c];
+      for (int j = 0; j < kArm; ++j) s_y += harm[i][j] * harm[6][j];
       y[i] = s_y;
     }
     // Yoshikawa manipulability from the Cholesky factor of J J^T (det = prod(diag)^2).
@@ -386,6 +421,7 @@ class HybridCore {
   double gripper_ = 0.04;
   Reference start_, target_, current_;
   int n_ticks_ = 1, tick_ = 1;
+  bool reached_ = false;  // current_ equals target_ (set once the last tick interpolated)
   Arm tau_;
   double manipulability_ = 0;
 };

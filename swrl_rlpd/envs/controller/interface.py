@@ -78,7 +78,7 @@ def _unit_quat(name: str, value) -> np.ndarray:
     return quat / norm
 
 
-def _ticks(name: str, value) -> int:
+def check_ticks(name: str, value) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer number of 1 ms ticks, got {value!r}")
     return int(value)
@@ -160,7 +160,7 @@ class ControllerBase:
             _unit_quat("quat", quat),
             _vector("vel", vel, 6),
             _vector("force", force, 6),
-            _ticks("n_ticks", n_ticks),
+            check_ticks("n_ticks", n_ticks),
         )
         self._core.set_target(*args)
 
@@ -171,7 +171,7 @@ class ControllerBase:
         self._core.set_gripper(_width(width))
 
     def step(self, n_ticks: int = 10) -> None:
-        status, done = self._core.step(_ticks("n_ticks", n_ticks))
+        status, done = self._core.step(check_ticks("n_ticks", n_ticks))
         if status != STATUS_OK:
             raise SimulationDiverged(
                 f"simulation diverged at tick {done + 1} of {n_ticks} (t = {self.data.time:.3f} s): "
