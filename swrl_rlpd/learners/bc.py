@@ -29,6 +29,7 @@ from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, dataset_spaces, load_many
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
 from swrl_rlpd.learners.networks import LSTMFeatures, mlp
+from swrl_rlpd.learners.train_tqc import THREADS_HELP, resolve_device
 
 LOG_FIELDS = ("epoch", "train_loss", "val_loss", "val_force_accuracy", "val_redundant_mse")
 
@@ -52,6 +53,7 @@ class BCConfig:
     val_fraction: float = dataclasses.field(default=0.2, metadata={"help": "episodes held out for validation"})
     seed: int = 0
     device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
+    threads: int = dataclasses.field(default=1, metadata={"help": THREADS_HELP})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
 
@@ -128,8 +130,7 @@ def _net_config(config: BCConfig, obs_space: gym.spaces.Box, action_space: gym.s
 
 def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
     """Train; returns the policy and the last epoch's metrics."""
-    from swrl_rlpd.learners.train_tqc import resolve_device
-
+    torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     device = resolve_device(config.device)
     obs_space, action_space = _spaces(config)

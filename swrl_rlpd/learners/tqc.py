@@ -45,6 +45,7 @@ class TQCConfig:
     critic_hidden: tuple[int, ...] = (512, 512, 512)
     layer_norm: bool = dataclasses.field(default=False, metadata={"help": "LayerNorm in hidden layers (RLPD)"})
     init_alpha: float = dataclasses.field(default=1.0, metadata={"help": "initial entropy temperature"})
+    autotune_alpha: bool = dataclasses.field(default=True, metadata={"help": "learn the temperature"})
     target_entropy: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "default: -dim(A) (continuous), entropy_scale*log K (discrete)"}
     )
@@ -58,18 +59,44 @@ class TQCConfig:
 
 def quantile_huber_loss(quantiles: torch.Tensor, target: torch.Tensor, kappa: float = 1.0) -> torch.Tensor:
     """Mean quantile Huber loss of `quantiles` [..., B, M] (at tau_i = (i + 0.5) / M) against the
-    target atoms [B, A]; every quantile is compared with every target atom:
-    mean over i, j of |tau_i - 1{target_j < q_i}| * huber_kappa(target_j - q_i) / kappa.
+    target atoms [B, A] (no gradient), every quantile against every atom:
+    mean over i, j of |tau_i - 1{t_j < q_i}| * huber_kappa(t_j - q_i) / kappa.
 
-    The [..., B, M, A] pairwise tensor is the cost of TQC on CPU, so it is built with few passes:
-    one fused `huber_loss` and one `where` for the asymmetric weight (about 4x faster than the
-    textbook chain of elementwise ops)."""
+    The textbook form builds the [..., B, M, A] pairwise tensor (3.7 M entries at 5 x 25 critics and
+    115 atoms), which dominates a TQC update on CPU. Here the atoms are sorted once per row and
+    each quantile's sum is read from prefix sums: with d = t - q the atoms fall in four ranges
+    (d < -kappa, -kappa <= d < 0, 0 <= d <= kappa, d > kappa), where the loss is linear or quadratic
+    in t, so count, sum t and sum t^2 over each range (found by `searchsorted`) give it exactly in
+    O(M log A) per quantile set. float64 keeps sum t^2 - 2 q sum t + n q^2 free of cancellation.
+    Autograd differentiates the closed form with respect to the quantiles."""
     m = quantiles.shape[-1]
-    tau = ((torch.arange(m, device=quantiles.device, dtype=quantiles.dtype) + 0.5) / m).unsqueeze(-1)
-    pred, atoms = torch.broadcast_tensors(quantiles.unsqueeze(-1), target.unsqueeze(-2))
-    huber = nn.functional.huber_loss(pred, atoms, reduction="none", delta=kappa)
-    weight = torch.where(atoms < pred, 1.0 - tau, tau)
-    return (weight * huber).mean() / kappa
+    *lead, b, _ = quantiles.shape
+    n_sets = math.prod(lead)
+    atoms = target.detach().to(torch.float64).sort(dim=-1).values  # [B, A]
+    n_atoms = atoms.shape[-1]
+    q = quantiles.to(torch.float64).movedim(-2, 0).reshape(b, n_sets * m)  # [B, sets*M]
+    tau = ((torch.arange(m, device=q.device, dtype=q.dtype) + 0.5) / m).repeat(n_sets)
+    zero = atoms.new_zeros(b, 1)
+    p1 = torch.cat([zero, atoms.cumsum(-1)], dim=-1)  # p1[k] = sum of the k smallest atoms
+    p2 = torch.cat([zero, atoms.square().cumsum(-1)], dim=-1)
+    edges = [torch.zeros_like(q, dtype=torch.long)]
+    edges += [torch.searchsorted(atoms, q + shift) for shift in (-kappa, 0.0, kappa)]
+    edges.append(torch.full_like(edges[0], n_atoms))
+
+    def range_sums(k: int):  # (count, sum t, sum t^2) over atoms edges[k] .. edges[k+1]
+        lo, hi = edges[k], edges[k + 1]
+        return (hi - lo).to(q.dtype), p1.gather(-1, hi) - p1.gather(-1, lo), p2.gather(-1, hi) - p2.gather(-1, lo)
+
+    def squares(n, s1, s2):  # sum (t - q)^2 / 2
+        return 0.5 * (s2 - 2.0 * q * s1 + n * q.square())
+
+    n, s1, _ = range_sums(0)
+    far_below = kappa * (n * (q - 0.5 * kappa) - s1)
+    near = (1.0 - tau) * squares(*range_sums(1)) + tau * squares(*range_sums(2))
+    n, s1, _ = range_sums(3)
+    far_above = kappa * (s1 - n * (q + 0.5 * kappa))
+    total = (1.0 - tau) * far_below + near + tau * far_above
+    return (total.sum() / (total.numel() * n_atoms * kappa)).to(quantiles.dtype)
 
 
 def truncated_atoms(quantiles: torch.Tensor, drop_per_critic: int) -> torch.Tensor:
@@ -222,7 +249,7 @@ class TQCAgent:
             target_entropy = config.target_entropy
         self.action_space = action_space
         self.loss = loss_cls(actor, critic, config, target_entropy).to(self.device)
-        adam = dict(lr=config.lr, foreach=True)
+        adam = dict(lr=config.lr, fused=True)  # one kernel per parameter group (CPU and CUDA)
         self.optimizers = {
             "actor": torch.optim.Adam(self.loss.actor.parameters(), **adam),
             "critic": torch.optim.Adam(self.loss.critic.parameters(), **adam),
@@ -268,9 +295,10 @@ class TQCAgent:
         out = loss.actor_loss(chunk)
         opt["actor"].zero_grad(set_to_none=True)
         opt["alpha"].zero_grad(set_to_none=True)
-        (out["loss_actor"] + out["loss_alpha"]).backward()
+        (out["loss_actor"] + (out["loss_alpha"] if c.autotune_alpha else 0.0)).backward()
         opt["actor"].step()
-        opt["alpha"].step()
+        if c.autotune_alpha:
+            opt["alpha"].step()
         values = torch.stack([loss_critic.detach(), out["loss_actor"].detach(), out["entropy"], loss.alpha])
         return dict(zip(("loss_critic", "loss_actor", "entropy", "alpha"), values.tolist()))
 

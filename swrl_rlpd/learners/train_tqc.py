@@ -31,7 +31,12 @@ from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 LOG_FIELDS = ("step", "episode", "episode_return", "episode_length", "loss_critic", "loss_actor", "entropy", "alpha", "time_s")
 # fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = ("run.steps", "run.out", "run.checkpoint_every", "run.resume", "run.device", "run.eval_episodes", "run.quiet")
+RESUMABLE = tuple(
+    f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "threads", "eval_episodes", "quiet")
+)
+# Small networks gain nothing from more threads, and on a busy machine OpenMP's spinning threads
+# make an update 10-40x slower (measured: 2.8 ms with 1 thread, 104 ms with 2 on 2 shared cores).
+THREADS_HELP = "torch CPU threads (1 is fastest for small nets and on shared machines)"
 
 
 @dataclasses.dataclass
@@ -45,6 +50,7 @@ class TrainTQCConfig:
     checkpoint_every: int = 10_000
     eval_episodes: int = dataclasses.field(default=5, metadata={"help": "deterministic episodes at the end"})
     device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
+    threads: int = dataclasses.field(default=1, metadata={"help": THREADS_HELP})
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
@@ -108,10 +114,12 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
             f"{run.env} has a {type(env.action_space).__name__} action space; `train tqc` handles Box or "
             "Discrete (use `train swrl` for the SwRL envs)"
         )
+    torch.set_num_threads(run.threads)
     torch.manual_seed(run.seed)
     env.action_space.seed(run.seed)
     agent = TQCAgent(env.observation_space, env.action_space, agent_config, resolve_device(run.device))
-    buffer = online_buffer(run.buffer_size, scratch_dir=out / "replay_memmap")
+    # never more room than the run has steps (a small buffer stays in RAM, see online_buffer)
+    buffer = online_buffer(min(run.buffer_size, run.steps), scratch_dir=out / "replay_memmap")
     replay = MixedReplay(buffer, None, ratio=0.0)
     config = _run_config(run, agent_config)
     step, episode, elapsed = 0, 0, 0.0

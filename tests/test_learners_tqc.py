@@ -1,0 +1,216 @@
+"""TQC pieces on hand-built numbers: the quantile Huber loss, the atoms kept, the continuous and
+discrete targets, and a two-state MDP whose soft Q-values are known."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+from torch import nn
+
+from swrl_rlpd.datasets import schema
+from swrl_rlpd.learners.tqc import (
+    DiscreteTQCLoss,
+    TQCAgent,
+    TQCConfig,
+    TQCLoss,
+    quantile_huber_loss,
+    truncated_atoms,
+)
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Tiny networks: one thread is fastest and immune to a busy machine."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def pairwise_quantile_huber(quantiles, target, kappa):
+    """The textbook O(M x A) form, as an independent reference."""
+    m = quantiles.shape[-1]
+    tau = (torch.arange(m, dtype=quantiles.dtype) + 0.5) / m
+    delta = target.unsqueeze(-2) - quantiles.unsqueeze(-1)
+    huber = torch.where(delta.abs() <= kappa, 0.5 * delta**2, kappa * (delta.abs() - 0.5 * kappa))
+    return ((tau.unsqueeze(-1) - (delta < 0).float()).abs() * huber / kappa).mean()
+
+
+def test_quantile_huber_hand_computed():
+    # taus 0.25, 0.75; pairs (q, t): (0, .5) d=.5 h=.125 w=.25; (0, 3) d=3 h=2.5 w=.25;
+    # (1, .5) d=-.5 h=.125 w=.25; (1, 3) d=2 h=1.5 w=.75 -> (0.03125 + 0.625 + 0.03125 + 1.125) / 4
+    loss = quantile_huber_loss(torch.tensor([[0.0, 1.0]]), torch.tensor([[0.5, 3.0]]))
+    assert loss.item() == pytest.approx(1.8125 / 4)
+    # kappa = 0.5: (0, .5): h = .125 (on the edge) w .25 -> .03125/.5; (0, 3): h = .5 (3 - .25) w .25;
+    # (1, .5): h .125 w .25; (1, 3): h .5 (2 - .25) w .75; all / kappa / 4
+    expected = (0.25 * 0.125 + 0.25 * 1.375 + 0.25 * 0.125 + 0.75 * 0.875) / 0.5 / 4
+    assert quantile_huber_loss(torch.tensor([[0.0, 1.0]]), torch.tensor([[0.5, 3.0]]), kappa=0.5).item() == pytest.approx(expected)
+
+
+@pytest.mark.parametrize("kappa", [1.0, 0.3])
+def test_quantile_huber_matches_pairwise_form_and_gradient(kappa):
+    gen = torch.Generator().manual_seed(0)
+    q = (torch.randn(3, 16, 7, generator=gen) * 4).requires_grad_(True)
+    target = torch.randn(16, 19, generator=gen) * 4 + 1
+    fast = quantile_huber_loss(q, target, kappa)
+    ref = pairwise_quantile_huber(q, target, kappa)
+    assert fast.item() == pytest.approx(ref.item(), rel=1e-5)
+    (g_fast,) = torch.autograd.grad(fast, q)
+    (g_ref,) = torch.autograd.grad(ref, q)
+    torch.testing.assert_close(g_fast, g_ref, rtol=1e-4, atol=1e-7)
+
+
+def test_truncated_atoms_count_and_values():
+    q = torch.randn(5, 8, 25)
+    atoms = truncated_atoms(q, drop_per_critic=2)
+    assert atoms.shape == (8, 115)
+    pooled = q.permute(1, 0, 2).reshape(8, 125).sort(-1).values
+    torch.testing.assert_close(atoms, pooled[:, :115])  # the 10 largest atoms are the ones dropped
+    assert truncated_atoms(torch.randn(2, 3, 4, 6), 1).shape == (3, 4, 10)  # discrete: per action
+
+
+class _FixedActor(nn.Module):
+    def __init__(self, log_prob: float):
+        super().__init__()
+        self.log_prob = log_prob
+        self.dummy = nn.Parameter(torch.zeros(()))
+
+    def sample(self, obs):
+        return torch.zeros(obs.shape[0], 1), torch.full((obs.shape[0],), self.log_prob)
+
+
+class _FixedCritic(nn.Module):
+    def __init__(self, values: torch.Tensor):
+        super().__init__()
+        self.values = nn.Parameter(values)
+
+    def forward(self, obs, action=None):
+        return self.values.expand(self.values.shape[0], obs.shape[0], *self.values.shape[2:])
+
+
+def _batch(n, terminated, truncated, reward=1.0):
+    return TensorDict(
+        {
+            "observation": torch.zeros(n, 1),
+            "action": torch.zeros(n, 1),
+            "next": {
+                "observation": torch.zeros(n, 1),
+                "reward": torch.full((n, 1), reward),
+                "terminated": torch.tensor(terminated).reshape(n, 1),
+                "truncated": torch.tensor(truncated).reshape(n, 1),
+            },
+        },
+        batch_size=[n],
+    )
+
+
+def test_continuous_target_hand_built():
+    config = TQCConfig(n_critics=2, n_quantiles=3, drop_per_critic=1, gamma=0.9, init_alpha=0.5)
+    critic = _FixedCritic(torch.tensor([[[1.0, 5.0, 9.0]], [[2.0, 3.0, 10.0]]]))  # [N=2, 1, M=3]
+    loss = TQCLoss(_FixedActor(log_prob=-2.0), critic, config, target_entropy=-1.0)
+    target = loss.target(_batch(3, [False, True, False], [False, False, True]))
+    # pooled sorted [1, 2, 3, 5, 9, 10], keep 4 -> [1, 2, 3, 5]; minus alpha*logp = +1 -> [2, 3, 4, 6]
+    bootstrapped = 1.0 + 0.9 * torch.tensor([2.0, 3.0, 4.0, 6.0])
+    torch.testing.assert_close(target[0], bootstrapped)
+    torch.testing.assert_close(target[1], torch.ones(4))  # terminated: no bootstrap
+    torch.testing.assert_close(target[2], bootstrapped)  # truncated: bootstraps
+
+
+class _FixedLogits(nn.Module):
+    def __init__(self, probs):
+        super().__init__()
+        self.logits = nn.Parameter(torch.log(torch.tensor(probs)))
+
+    def forward(self, obs):
+        return self.logits.expand(obs.shape[0], -1)
+
+
+def test_discrete_target_hand_built():
+    config = TQCConfig(n_critics=2, n_quantiles=2, drop_per_critic=1, gamma=0.5, init_alpha=1.0)
+    z = torch.tensor([[[[0.0, 4.0], [10.0, 12.0]]], [[[1.0, 2.0], [11.0, 20.0]]]])  # [N=2, 1, K=2, M=2]
+    loss = DiscreteTQCLoss(_FixedLogits([0.25, 0.75]), _FixedCritic(z), config, target_entropy=0.1)
+    target = loss.target(_batch(2, [False, True], [False, False], reward=2.0))
+    # per action: pooled sorted a0 [0, 1, 2, 4] -> [0, 1]; a1 [10, 11, 12, 20] -> [10, 11]
+    soft_a0 = torch.tensor([0.0, 1.0]) - math.log(0.25)
+    soft_a1 = torch.tensor([10.0, 11.0]) - math.log(0.75)
+    torch.testing.assert_close(target[0], 2.0 + 0.5 * (0.25 * soft_a0 + 0.75 * soft_a1))
+    torch.testing.assert_close(target[1], torch.full((2,), 2.0))
+
+
+def test_discrete_two_state_mdp_reaches_soft_q():
+    """s0: a0 -> r 1, go to s1; a1 -> r 0, stay in s0. s1: a0 -> r 0, a1 -> r 2, both end the
+    episode. With a fixed temperature the fixed point is the soft Q-function, found here by soft value
+    iteration; rewards and transitions are deterministic, so truncation adds no bias at the optimum."""
+    gamma, alpha = 0.5, 0.1
+    q = np.zeros((2, 2))
+    for _ in range(200):
+        v = alpha * np.log(np.exp(q / alpha).sum(-1))
+        q = np.array([[1 + gamma * v[1], gamma * v[0]], [0.0, 2.0]])
+    torch.manual_seed(0)
+    config = TQCConfig(
+        n_critics=2, n_quantiles=5, drop_per_critic=1, gamma=gamma, tau=0.05, lr=3e-3, batch_size=64,
+        actor_hidden=(32,), critic_hidden=(32,), init_alpha=alpha, autotune_alpha=False,
+    )
+    agent = TQCAgent(gym.spaces.Box(0.0, 1.0, (2,)), gym.spaces.Discrete(2), config)
+    eye = torch.eye(2)
+    obs, action = eye[[0, 0, 1, 1]], torch.tensor([0, 1, 0, 1])
+    td = TensorDict(
+        {
+            schema.TD_OBS: obs, schema.TD_ACTION: action,
+            "next": {
+                schema.TD_OBS: eye[[1, 0, 0, 0]],
+                schema.TD_REWARD: torch.tensor([[1.0], [0.0], [0.0], [2.0]]),
+                schema.TD_TERMINATED: torch.tensor([[False], [False], [True], [True]]),
+            },
+        },
+        batch_size=[4],
+    ).repeat(16)
+    for _ in range(1500):
+        metrics = agent.update(td)
+    learned = agent.loss.critic(eye).mean(dim=(0, -1)).detach().numpy()
+    np.testing.assert_allclose(learned, q, atol=0.1)
+    assert agent.act(np.array([1.0, 0.0]), deterministic=True) == 0
+    assert agent.act(np.array([0.0, 1.0]), deterministic=True) == 1
+    assert metrics["alpha"] == pytest.approx(alpha)
+
+
+def test_continuous_agent_update_and_act():
+    torch.manual_seed(0)
+    space = gym.spaces.Box(np.array([-2.0, 0.0], dtype=np.float32), np.array([2.0, 1.0], dtype=np.float32))
+    config = TQCConfig(n_critics=3, n_quantiles=5, batch_size=8, utd=2, actor_hidden=(16,), critic_hidden=(16,), layer_norm=True)
+    agent = TQCAgent(gym.spaces.Box(-1.0, 1.0, (4, 3)), space, config)
+    td = TensorDict(
+        {
+            "observation": torch.randn(16, 4, 3), "action": torch.rand(16, 2) * 2 - 1,
+            "next": {"observation": torch.randn(16, 4, 3), "reward": torch.randn(16, 1),
+                     "terminated": torch.zeros(16, 1, dtype=torch.bool)},
+        },
+        batch_size=[16],
+    )
+    before = {k: v.clone() for k, v in agent.state_dict().items()}
+    metrics = agent.update(td)
+    assert set(metrics) == {"loss_critic", "loss_actor", "entropy", "alpha"}
+    after = agent.state_dict()
+    assert not torch.equal(before["critic.heads.0.weight"], after["critic.heads.0.weight"])
+    assert not torch.equal(before["target_critic.heads.0.weight"], after["target_critic.heads.0.weight"])
+    for _ in range(20):
+        a = agent.act(np.zeros((4, 3), dtype=np.float32))
+        assert a.shape == (2,) and space.contains(a.astype(np.float32))
+    env_action = np.array([2.0, 0.25])
+    torch.testing.assert_close(agent.action_to_policy(env_action), torch.tensor([1.0, -0.5]))
+    with pytest.raises(ValueError, match="utd \\* batch_size = 16"):
+        agent.update(td[:8])
+
+
+def test_agent_bad_config():
+    with pytest.raises(ValueError, match="drop_per_critic"):
+        TQCAgent(gym.spaces.Box(-1, 1, (2,)), gym.spaces.Discrete(2), TQCConfig(n_quantiles=2, drop_per_critic=2))
+    with pytest.raises(ValueError, match="Box or Discrete"):
+        TQCAgent(gym.spaces.Box(-1, 1, (2,)), gym.spaces.MultiBinary(3))
+    with pytest.raises(ValueError, match="features='mlp'"):
+        TQCAgent(gym.spaces.Box(-1, 1, (2,)), gym.spaces.Discrete(2), TQCConfig(features="lstm"))
