@@ -120,3 +120,21 @@ def test_force_control_against_a_rigid_plate():
     settled = forces[50:]  # 0.5 s after the start
     assert np.all(np.abs(settled - 20.0) < 2.0), (settled.min(), settled.max())
     assert max(errors[50:]) < 2e-3  # the tangential motion is tracked meanwhile
+
+
+def test_reference_moves_linearly_and_by_slerp_over_n_ticks():
+    model = load_robot_spec().compile()
+    data = _start(model, READY)
+    ctrl = HybridController(model, data)
+    pos0, rot0 = ctrl.tcp_pose()
+    turn = np.array([[np.cos(0.2), -np.sin(0.2), 0], [np.sin(0.2), np.cos(0.2), 0], [0, 0, 1.0]])
+    goal_pos, goal_rot = pos0 + [0.0, 0.04, 0.0], turn @ rot0
+    ctrl.set_target(goal_pos, _quat(goal_rot), np.zeros(6), np.zeros(6), 2000)
+    ctrl.step(1000)  # half way through the interpolation
+    pos, rot = ctrl.tcp_pose()
+    assert abs(pos[1] - pos0[1] - 0.02) < 2e-3
+    assert abs(_angle_deg(rot0, rot) - np.degrees(0.1)) < 0.5
+    ctrl.step(1500)  # the reference has arrived and the arm has settled
+    pos, rot = ctrl.tcp_pose()
+    assert np.linalg.norm(pos - goal_pos) < 1e-3
+    assert _angle_deg(goal_rot, rot) < 0.5

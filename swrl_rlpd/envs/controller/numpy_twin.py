@@ -1,7 +1,8 @@
 """The same hybrid force/motion law and reference interpolation as hybrid_controller.cpp, in numpy.
 
-It exists to check the C++ torques tick by tick and to measure what C++ buys; the formulas follow
-the C++ file line for line (same slerp, same rotation-vector error, same damping rule).
+It exists to check the C++ torques tick by tick and to measure what C++ buys. Same slerp, same
+rotation-vector error, same damping rule; where C++ takes MuJoCo's half solves (mj_solveM2) for
+speed, this file takes the plain mj_solveM, which equals it up to rounding.
 """
 
 from __future__ import annotations
