@@ -26,10 +26,16 @@ import numpy as np
 from tqdm import tqdm
 
 import swrl_rlpd  # noqa: F401  (registers the envs, also inside spawned workers)
+from swrl_rlpd.envs.cases import load_cases, make_case, save_cases
+from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
 
 METHODS = ("swrl", "manual", "bc", "vanilla", "swrl-sr", "swrl-sk")
-PRISMATIC_OBJECTS = frozenset({"drawer"})
+
+
+def is_prismatic(object_name: str) -> bool:
+    """Prismatic joints are reported in metres, revolute ones in degrees."""
+    return get_object(object_name).joint_type == "slide"
 
 
 @dataclass(frozen=True)
@@ -52,9 +58,9 @@ def make_policy(spec: PolicySpec, env: gym.Env):
 
         return ManualPolicy(env)
     if spec.method == "bc":
-        from swrl_rlpd.learners.bc import load_bc_policy
+        from swrl_rlpd.learners.bc import BCPolicy
 
-        return load_bc_policy(spec.checkpoint, env)
+        return BCPolicy.load(spec.checkpoint)
     from swrl_rlpd.learners.swrl import load_policy
 
     return load_policy(spec.method, spec.checkpoint, env)
@@ -83,8 +89,8 @@ def run_episode(env: gym.Env, policy, case: dict, seed: int) -> tuple[dict, dict
         joint_pos,
         manipulability,
         termination=info["termination"],
-        policy_dt=float(base.policy_dt),
-        prismatic=object_name(env) in PRISMATIC_OBJECTS,
+        policy_dt=float(base.dt),
+        prismatic=is_prismatic(object_name(env)),
         return_sk=return_sk,
         return_sr=return_sr,
     )
@@ -158,7 +164,7 @@ def read_results(folder: str | Path) -> dict:
 
 def _write(folder: Path, spec: PolicySpec, cases: list[dict], per_case: list[dict], traces: list[dict], summary: dict) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "cases.json").write_text(json.dumps(cases, indent=1) + "\n")
+    save_cases(folder / "cases.json", summary["object"], cases)
     (folder / "traces.json").write_text(json.dumps(traces) + "\n")
     results = {"spec": asdict(spec), "summary": summary, "per_case": per_case}
     (folder / "results.json").write_text(json.dumps(results, indent=1) + "\n")
@@ -171,7 +177,7 @@ def _write(folder: Path, spec: PolicySpec, cases: list[dict], per_case: list[dic
 
 def _manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict) -> list[dict]:
     folder = eval_dir(run, name, "manual")
-    if (folder / "cases.json").exists() and json.loads((folder / "cases.json").read_text()) == cases:
+    if (folder / "results.json").exists() and load_cases(folder / "cases.json", name) == cases:
         return read_results(folder)["per_case"]
     return evaluate_method(run, PolicySpec("manual", env_id), cases, workers, seed, env_kwargs)["per_case"]
 
@@ -189,6 +195,7 @@ def evaluate_method(
     probe = gym.make(spec.env_id, **env_kwargs)
     name = object_name(probe)
     probe.close()
+    cases = [make_case(get_object(name), case) for case in cases]  # the form cases.json stores
     per_case, traces = evaluate_cases(spec, cases, workers, seed, env_kwargs)
     if spec.method == "manual":
         manual = per_case

@@ -15,7 +15,8 @@ from pathlib import Path
 
 from swrl_rlpd.envs.registration import ENV_IDS
 from swrl_rlpd.eval import plots
-from swrl_rlpd.eval.evaluate import PRISMATIC_OBJECTS, PolicySpec, render_final_pose
+from swrl_rlpd.envs.cases import load_cases
+from swrl_rlpd.eval.evaluate import PolicySpec, is_prismatic, render_final_pose
 from swrl_rlpd.eval.paper_table import METHOD_TITLES, METHODS, OBJECT_TITLES, OBJECTS, PAPER_TABLE_I
 
 TRAIN_CONFIG = "config.json"
@@ -35,7 +36,7 @@ class EvalEntry:
         return json.loads((self.folder / "traces.json").read_text())
 
     def cases(self) -> list[dict]:
-        return json.loads((self.folder / "cases.json").read_text())
+        return load_cases(self.folder / "cases.json")
 
 
 def find_evaluations(runs: list[Path]) -> dict[tuple[str, str], EvalEntry]:
@@ -63,7 +64,7 @@ def _fmt(value: float | None, prismatic: bool) -> str:
 
 
 def _cell(object_name: str, method: str, evals: dict) -> str:
-    prismatic = object_name in PRISMATIC_OBJECTS
+    prismatic = is_prismatic(object_name)
     paper_value, paper_rmp = PAPER_TABLE_I[object_name][method]
     paper = f"paper {_fmt(paper_value, prismatic)} ({paper_rmp:+.1f}%)"
     entry = evals.get((object_name, method))
@@ -89,7 +90,7 @@ def _details(evals: dict, out: Path) -> list[str]:
     ]
     for (obj, method), entry in sorted(evals.items()):
         s = entry.summary
-        prismatic = obj in PRISMATIC_OBJECTS
+        prismatic = is_prismatic(obj)
         terminations = ", ".join(f"{k or 'running'}: {v}" for k, v in sorted(s["terminations"].items()))
         checkpoint = entry.results["spec"].get("checkpoint") or "-"
         rel = Path(_relative(entry.folder, out))
@@ -141,7 +142,7 @@ def _manipulability_figures(evals: dict, out: Path) -> list[str]:
             continue
         name = f"manipulability_{obj}.png"
         title = f"manipulability vs joint position: {OBJECT_TITLES[obj]}"
-        plots.manipulability(traces, obj in PRISMATIC_OBJECTS, title, out / name)
+        plots.manipulability(traces, is_prismatic(obj), title, out / name)
         figures.append(f"![manipulability {obj}]({name})")
     return figures
 

@@ -74,8 +74,8 @@ PRESETS: dict[str, dict] = {
             features="lstm", lstm_hidden=64, actor_hidden=(128, 128), critic_hidden=(128, 128),
             n_critics=3, n_quantiles=25, drop_per_critic=2, batch_size=128, layer_norm=True, utd=1,
         ),
-        update_every=2,
-        updates_per_round=1,
+        update_every=4,
+        updates_per_round=3,
     ),
 }
 
@@ -106,12 +106,17 @@ class SwRLConfig:
     checkpoint_every: int = 10_000
     seed: int = 0
     device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
+    torch_threads: int = dataclasses.field(
+        default=1,
+        metadata={"help": "torch intra-op threads (1: these small networks gain little from 2 threads, "
+                  "and lose 5-10x when the cores are shared)"},
+    )
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
 
 # fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = tuple(f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "quiet"))
+RESUMABLE = tuple(f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "torch_threads", "quiet"))
 LOG_FIELDS = (
     "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
     "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
@@ -241,6 +246,7 @@ class SwRLTrainer:
             raise ValueError(f"{run.env} is not a SwRL env (Dict action force + redundant); use `train tqc`")
         self.object_name = _object_of(self.env)
         self.device = resolve_device(run.device)
+        torch.set_num_threads(run.torch_threads)
         torch.manual_seed(run.seed)
         self.names = POLICIES[trainer]
         self.agents = build_agents(self.names, self.env, agent_config, self.device)

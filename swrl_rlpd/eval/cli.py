@@ -1,0 +1,68 @@
+"""`swrl-rlpd eval --run RUN --env ID --method M [--checkpoint C] --cases paper|N|FILE --workers W`.
+
+Evaluates one method on one case set and writes `RUN/eval/<object>/<method>/` (see evaluate.py).
+The checkpoint defaults to the run's own (`RUN/checkpoint` for the SwRL trainers, `RUN` for BC), so
+`--run` is both where the policy comes from and where its results go.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import gymnasium as gym
+
+from swrl_rlpd.envs.cases import evaluation_cases, load_cases
+from swrl_rlpd.eval.evaluate import METHODS, PolicySpec, evaluate_method, object_name
+
+
+def parse_cases(spec: str, object_name: str, seed: int) -> list[dict]:
+    """`paper`, a number of cases, or a case file written by an earlier evaluation."""
+    if spec == "paper":
+        return evaluation_cases(object_name, "paper", seed)
+    if spec.isdigit():
+        return evaluation_cases(object_name, int(spec), seed)
+    if Path(spec).is_file():
+        return load_cases(spec, object_name)
+    raise ValueError(f"--cases {spec!r}: use 'paper', a positive number of cases, or a cases.json file")
+
+
+def default_checkpoint(run: Path, method: str) -> str | None:
+    if method == "manual":
+        return None
+    if method == "bc":
+        return str(run)
+    return str(run / "checkpoint")
+
+
+def _run(args: argparse.Namespace) -> int:
+    run = Path(args.run)
+    probe = gym.make(args.env)
+    name = object_name(probe)
+    probe.close()
+    cases = parse_cases(args.cases, name, args.case_seed)
+    checkpoint = args.checkpoint or default_checkpoint(run, args.method)
+    if checkpoint and not Path(checkpoint).exists():
+        raise FileNotFoundError(
+            f"checkpoint {checkpoint} does not exist: train first (`swrl-rlpd train {args.method} --out {run}`) "
+            "or pass --checkpoint"
+        )
+    spec = PolicySpec(args.method, args.env, checkpoint)
+    result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed)
+    print(json.dumps(result["summary"]))
+    print(f"results: {run / 'eval' / name / args.method}")
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("eval", help="evaluate a method on the paper's (or N) cases, RMP vs Manual")
+    parser.add_argument("--run", required=True, help="run folder: results go to RUN/eval/<object>/<method>/")
+    parser.add_argument("--env", default="swrl_rlpd/HandwheelValve-v0", help="SwRL env id")
+    parser.add_argument("--method", required=True, choices=METHODS)
+    parser.add_argument("--checkpoint", default=None, help="default: the run's own checkpoint")
+    parser.add_argument("--cases", default="paper", help="'paper', N (cases drawn from the ranges) or a cases.json")
+    parser.add_argument("--case-seed", type=int, default=0, help="seed of the case generator")
+    parser.add_argument("--seed", type=int, default=0, help="case i is reset with seed + i")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes (one env each)")
+    parser.set_defaults(func=_run)
