@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import json
 import multiprocessing as mp
+import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -210,11 +211,25 @@ def evaluate_method(
     return {"summary": summary, "per_case": per_case}
 
 
-def render_final_pose(spec: PolicySpec, case: dict, seed: int, env_kwargs: dict | None = None) -> np.ndarray:
-    """Replay one case with rendering on and return the RGB image of the last state."""
-    env = gym.make(spec.env_id, render_mode="rgb_array", **(env_kwargs or {}))
+def _render_in_process(spec: PolicySpec, case: dict, seed: int, env_kwargs: dict) -> np.ndarray:
+    env = gym.make(spec.env_id, render_mode="rgb_array", **env_kwargs)
     try:
         run_episode(env, make_policy(spec, env), case, seed)
         return np.asarray(env.render())
     finally:
         env.close()
+
+
+def render_final_pose(spec: PolicySpec, case: dict, seed: int, env_kwargs: dict | None = None) -> np.ndarray:
+    """Replay one case with rendering on and return the RGB image of the last state.
+
+    It runs in a fresh process because MuJoCo picks its OpenGL backend when it is first imported:
+    MUJOCO_GL as the user set it, else EGL when there is no display (headless machines)."""
+    previous = os.environ.get("MUJOCO_GL")
+    os.environ["MUJOCO_GL"] = previous or ("glfw" if os.environ.get("DISPLAY") else "egl")
+    try:
+        with mp.get_context("spawn").Pool(1) as pool:
+            return pool.apply(_render_in_process, (spec, case, seed, env_kwargs or {}))
+    finally:
+        if previous is None:
+            os.environ.pop("MUJOCO_GL")

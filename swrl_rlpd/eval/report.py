@@ -116,15 +116,17 @@ def _training_section(training: list[tuple[Path, dict]], out: Path) -> tuple[lis
         episodes = len(log.get("env_step", []))
         summary_path = run / "train_summary.json"
         summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+        trainer, settings = config.get("trainer", "?"), config.get("run", {})
+        env_id = settings.get("env", "?")
         rel = _relative(run, out)
         lines.append(
-            f"| {rel} | {config.get('method', '?')} | {config.get('env', '?')} | {config.get('preset', '?')} | "
+            f"| {rel} | {trainer} | {env_id} | {settings.get('preset', '?')} | "
             f"{summary.get('env_steps', '?')} | {episodes} | {summary.get('wall_s', float('nan')):.0f} | "
             f"[config.json]({rel}/{TRAIN_CONFIG}) |"
         )
-        obj = ENV_IDS.get(config.get("env", ""), config.get("env", "?"))
-        if config.get("method") in ("swrl", "vanilla") and episodes:
-            by_object.setdefault(obj, {})["SwRL" if config["method"] == "swrl" else "RL"] = log
+        obj = ENV_IDS.get(env_id, env_id)
+        if trainer in ("swrl", "vanilla") and episodes:
+            by_object.setdefault(obj, {})["SwRL" if trainer == "swrl" else "RL"] = log
     for obj, logs in sorted(by_object.items()):
         name = f"training_return_{obj}.png"
         plots.training_returns(logs, f"episode return during training: {OBJECT_TITLES.get(obj, obj)}", out / name)

@@ -101,6 +101,9 @@ class SwRLConfig:
     updates_per_round: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "gradient updates per policy per round (default from the preset)"}
     )
+    episode_time_limit: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "seconds of articulation per training episode (default: the object's)"}
+    )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: int = 200_000
     checkpoint_every: int = 10_000
@@ -229,7 +232,7 @@ def default_offline_ratio(given: Optional[float], object_name: str, has_dataset:
 class SwRLTrainer:
     """Builds env, agents and buffers for one trainer (`swrl`, `vanilla`, `swrl-sr`, `swrl-sk`)."""
 
-    def __init__(self, trainer: str, run: SwRLConfig, agent_config: TQCConfig, env_kwargs: dict | None = None):
+    def __init__(self, trainer: str, run: SwRLConfig, agent_config: TQCConfig):
         if trainer not in TRAINERS:
             raise ValueError(f"unknown trainer {trainer!r}; choose one of {', '.join(TRAINERS)}")
         if run.preset not in PRESETS:
@@ -241,7 +244,12 @@ class SwRLTrainer:
         if self.update_every < 1 or self.updates_per_round < 1:
             raise ValueError("update_every and updates_per_round must be >= 1")
         self.out = Path(run.out)
-        self.env = gym.make(run.env, **(env_kwargs or {}))
+        env_kwargs = {}
+        if run.episode_time_limit is not None:
+            from swrl_rlpd.envs.articulated_env import EnvConfig
+
+            env_kwargs["config"] = EnvConfig(time_limit=run.episode_time_limit)
+        self.env = gym.make(run.env, **env_kwargs)
         if not isinstance(self.env.action_space, gym.spaces.Dict):
             raise ValueError(f"{run.env} is not a SwRL env (Dict action force + redundant); use `train tqc`")
         self.object_name = _object_of(self.env)

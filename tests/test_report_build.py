@@ -1,0 +1,43 @@
+"""The report builds from short runs and shows every method and object of the paper's Table I."""
+
+from __future__ import annotations
+
+from swrl_rlpd.envs.cases import evaluation_cases
+from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method
+from swrl_rlpd.eval.paper_table import METHOD_TITLES, OBJECT_TITLES, PAPER_TABLE_I
+from swrl_rlpd.eval.report import build_report
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+
+ENV = "swrl_rlpd/HandwheelValve-v0"
+TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
+
+
+def _train_and_eval(run, trainer: str) -> dict:
+    SwRLTrainer(
+        trainer,
+        SwRLConfig(env=ENV, steps=40, out=str(run), episode_time_limit=0.1, learning_starts=10, update_every=1, updates_per_round=1, quiet=True),
+        agent_config_for("cpu", **TINY),
+    ).train()
+    cases = evaluation_cases("handwheel", 1, seed=0)
+    return evaluate_method(run, PolicySpec(trainer, ENV, str(run / "checkpoint")), cases)
+
+
+def test_report_from_short_runs(tmp_path):
+    swrl = _train_and_eval(tmp_path / "swrl", "swrl")
+    _train_and_eval(tmp_path / "vanilla", "vanilla")
+    out = tmp_path / "report"
+    text = build_report([tmp_path / "swrl", tmp_path / "vanilla"], out).read_text()
+    for title in list(METHOD_TITLES.values()) + list(OBJECT_TITLES.values()):
+        assert f"| {title} |" in text or f" {title} |" in text, title
+    # our SwRL number and the paper's, side by side in the handwheel row
+    row = next(line for line in text.splitlines() if line.startswith("| handwheel valve |"))
+    ours = swrl["summary"]
+    assert f"**{ours['articulated_mean']:.1f} deg ({ours['rmp_mean']:+.1f}%)**" in row
+    assert f"paper {PAPER_TABLE_I['handwheel']['swrl'][0]:.1f} deg" in row
+    assert "not run" in next(line for line in text.splitlines() if line.startswith("| door |"))
+    # traceability: the results and the training configs are linked
+    assert "eval/handwheel/swrl/results.json" in text and "config.json" in text
+    assert (out / "training_return_handwheel.png").stat().st_size > 0
+    assert (out / "manipulability_handwheel.png").stat().st_size > 0
+    assert "training_return_handwheel.png" in text and "manipulability_handwheel.png" in text
+    assert (out / "snapshot_handwheel.png").exists() or "snapshot of handwheel skipped" in text
