@@ -195,6 +195,7 @@ def evaluate_method(
     env_kwargs = env_kwargs or {}
     probe = gym.make(spec.env_id, **env_kwargs)
     name = object_name(probe)
+    make_policy(spec, probe)  # a bad checkpoint fails here, not in a pool initializer (which respawns)
     probe.close()
     cases = [make_case(get_object(name), case) for case in cases]  # the form cases.json stores
     per_case, traces = evaluate_cases(spec, cases, workers, seed, env_kwargs)

@@ -74,8 +74,8 @@ PRESETS: dict[str, dict] = {
             features="lstm", lstm_hidden=64, actor_hidden=(128, 128), critic_hidden=(128, 128),
             n_critics=3, n_quantiles=25, drop_per_critic=2, batch_size=128, layer_norm=True, utd=1,
         ),
-        update_every=4,
-        updates_per_round=3,
+        update_every=3,
+        updates_per_round=2,
     ),
 }
 

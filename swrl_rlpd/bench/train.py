@@ -1,0 +1,41 @@
+"""`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
+handwheel valve, shipped Manual data mixed 1:1), and where the time goes.
+
+Keys: `train_env_steps_per_s` (env steps per wall second of the training loop, updates included),
+`sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient updates),
+`act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient update of
+each policy, batch sampling included), `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+DATASET = Path(__file__).resolve().parents[2] / "datasets" / "handwheel_manual"
+
+
+def run(quick: bool = False) -> dict:
+    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+
+    steps = 1_000 if quick else 3_000
+    with tempfile.TemporaryDirectory() as tmp:
+        config = SwRLConfig(
+            steps=steps, out=str(Path(tmp) / "run"), dataset=(str(DATASET),) if DATASET.is_dir() else (),
+            learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True,
+        )
+        trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))
+        summary = trainer.train()
+    busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
+    return {
+        "preset": config.preset,
+        "env_steps": summary["env_steps"],
+        "update_every": trainer.update_every,
+        "updates_per_round": trainer.updates_per_round,
+        "train_env_steps_per_s": summary["env_steps_per_s"],
+        "sim_fraction": summary["sim_fraction"],
+        "learn_fraction": summary["learn_s"] / busy,
+        "act_fraction": summary["act_s"] / busy,
+        "ms_per_update_pair": 1000 * summary["learn_s"] / max(trainer.updates["sk"], 1),
+        "hours_per_100k_steps": 100_000 / summary["env_steps_per_s"] / 3600,
+    }
