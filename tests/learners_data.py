@@ -48,10 +48,11 @@ def make_dataset(
     rng = np.random.default_rng(seed)
     for ep in range(episodes):
         frames = np.zeros((length + 1, FRAME_SIZE), dtype=np.float32)
-        frames[:, :26] = rng.uniform(-0.5, 0.5, (length + 1, 26))
-        frames[:, 0] = rng.uniform(0.0, 1.0, length + 1)  # sometimes "near the joint limit"
+        frames[:, :26] = rng.uniform(-0.05, 0.05, (length + 1, 26))
+        # a joint drifting toward its limit now and then, and a random-walk object velocity
+        frames[:, 0] = np.clip(np.cumsum(rng.normal(0.0, 0.08, length + 1)) + rng.uniform(0.2, 0.9), 0.0, 1.0)
         frames[:, 26] = np.clip(np.cumsum(rng.normal(0.0, 0.15, length + 1)) + rng.uniform(0.3, 1.1), 0.0, 2.0)
-        frames[:, 1] = ep  # lets tests find the episode of a window
+        frames[:, 1] = 0.01 * ep  # lets tests find the episode of a window
         for t in range(length):
             last = t == length - 1
             terminated = last and terminate_last and ep == episodes - 1

@@ -35,8 +35,8 @@ def test_windows_next_and_flags_match_the_episodes(dataset, env):
         for t, row in enumerate(rows.tolist()):
             np.testing.assert_array_equal(td[schema.TD_OBS][row].numpy(), window_from_frames(all_frames, t))
             np.testing.assert_array_equal(td["next", schema.TD_OBS][row].numpy(), window_from_frames(all_frames, t + 1))
-    # windows never mix episodes: frame[1] holds the episode number
-    assert torch.all(td[schema.TD_OBS][:, :, 1] == td[replay.EPISODE_INDEX][:, None].float())
+    # windows never mix episodes: frame[1] holds 0.01 * the episode number
+    np.testing.assert_allclose(td[schema.TD_OBS][:, :, 1], 0.01 * td[replay.EPISODE_INDEX][:, None].float().expand(-1, 10), rtol=1e-6)
     terminated, truncated = td["next", schema.TD_TERMINATED], td["next", schema.TD_TRUNCATED]
     assert terminated.dtype == torch.bool and terminated.shape == (36, 1)
     assert terminated.sum() == 1 and bool(terminated[-1])  # only the last episode's end terminates

@@ -139,6 +139,8 @@ def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
     meta = _net_config(config, obs_space, action_space)
     net = BCNet(tuple(obs_space.shape), meta["n_force"], meta["n_redundant"], config.lstm_hidden, config.hidden).to(device)
     optimizer = torch.optim.Adam(net.parameters(), lr=config.lr)
+    # cosine decay to 0: the last epochs settle instead of jumping between solutions
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=config.epochs)
     val_data = val_data.to(device)
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -154,7 +156,8 @@ def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()
-                total += float(loss) * len(idx)
+                total += float(loss.detach()) * len(idx)
+            schedule.step()
             net.eval()
             with torch.no_grad():
                 val_loss, val_mse, correct = _losses(net, val_data, config.redundant_weight)

@@ -13,8 +13,9 @@ Trainers (`swrl-rlpd train <name>`), all on the SwRL envs' Dict action (force in
 - `swrl-sk`: the S_K policy alone, the S_R accelerations held at 0 (as Manual does).
 
 Offline Manual data (RLPD): each policy samples `offline_ratio` of every batch from the datasets
-given with `--dataset`. By default 0.5 on the valve tasks when a dataset is given, 0 otherwise;
-`--offline-ratio-sk` / `--offline-ratio-sr` set it per policy (vanilla uses the S_K value).
+given with `--dataset` (on the valve tasks, the shipped `datasets/<object>_manual` when none is
+given). By default 0.5 on the valve tasks, 0 on the others; `--offline-ratio-sk` /
+`--offline-ratio-sr` set it per policy (vanilla uses the S_K value), 0 for online data only.
 
 Presets (`--preset`): `paper` = the paper's sizes (LSTM 256, actor [256, 256], critics
 [512, 512, 512], 5 x 25 quantiles, batch 256, one update per env step), meant for a GPU; `cpu` (the
@@ -52,6 +53,7 @@ from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
+from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
@@ -59,6 +61,7 @@ TRAINERS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 # trainer -> the policies it trains
 POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
 VALVE_OBJECTS = ("handwheel", "lever")
+SHIPPED_DATASETS = Path(__file__).resolve().parents[2] / "datasets"
 
 PRESETS: dict[str, dict] = {
     "paper": dict(
@@ -246,8 +249,6 @@ class SwRLTrainer:
         self.out = Path(run.out)
         env_kwargs = {}
         if run.episode_time_limit is not None:
-            from swrl_rlpd.envs.articulated_env import EnvConfig
-
             env_kwargs["config"] = EnvConfig(time_limit=run.episode_time_limit)
         self.env = gym.make(run.env, **env_kwargs)
         if not isinstance(self.env.action_space, gym.spaces.Dict):
@@ -260,9 +261,10 @@ class SwRLTrainer:
         self.agents = build_agents(self.names, self.env, agent_config, self.device)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
         self.n_force = int(self.env.action_space["force"].n)
+        self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
-            "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(run.dataset)),
-            "sr": default_offline_ratio(run.offline_ratio_sr, self.object_name, bool(run.dataset)),
+            "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(self.datasets)),
+            "sr": default_offline_ratio(run.offline_ratio_sr, self.object_name, bool(self.datasets)),
         }
         ratios["joint"] = ratios["sk"]
         offline = self._offline_data() if any(ratios[n] > 0 for n in self.names) else None
@@ -282,13 +284,20 @@ class SwRLTrainer:
         self.updates = {n: 0 for n in self.names}
         self.timing = {"sim_s": 0.0, "learn_s": 0.0, "act_s": 0.0, "prior_wall_s": 0.0}
 
+    def _shipped_dataset(self) -> tuple[str, ...]:
+        """The valve tasks use Manual data by default: the shipped dataset when none is given."""
+        shipped = SHIPPED_DATASETS / f"{self.object_name}_manual"
+        if self.object_name in VALVE_OBJECTS and (shipped / "meta" / "info.json").is_file():
+            return (str(shipped),)
+        return ()
+
     def _offline_data(self) -> TensorDict:
-        if not self.run.dataset:
+        if not self.datasets:
             raise ValueError(
-                f"an offline ratio above 0 needs Manual data: pass --dataset datasets/<name> "
+                "an offline ratio above 0 needs Manual data: pass --dataset datasets/<name> "
                 "or set --offline-ratio-sk 0 --offline-ratio-sr 0"
             )
-        data = load_many(self.run.dataset, self.env.observation_space, self.env.action_space)
+        data = load_many(self.datasets, self.env.observation_space, self.env.action_space)
         if "joint" in self.names:
             force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
             data[schema.TD_ACTION] = torch.cat([force, data[schema.TD_ACTION_REDUNDANT]], dim=-1)
@@ -359,6 +368,7 @@ class SwRLTrainer:
             "update_every": self.update_every,
             "updates_per_round": self.updates_per_round,
             "offline_ratio": self.ratios,
+            "datasets": list(self.datasets),
             "object": self.object_name,
         }
 

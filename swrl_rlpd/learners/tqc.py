@@ -224,6 +224,8 @@ class TQCAgent:
         self.discrete = isinstance(action_space, gym.spaces.Discrete)
         if not self.discrete and not isinstance(action_space, gym.spaces.Box):
             raise ValueError(f"TQCAgent handles Box or Discrete action spaces, got {action_space}")
+        if not isinstance(observation_space, gym.spaces.Box):
+            raise ValueError(f"TQCAgent needs a Box observation space, got {observation_space} (flatten it with a wrapper)")
         obs_shape = tuple(observation_space.shape)
 
         def features():

@@ -118,8 +118,12 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
     torch.manual_seed(run.seed)
     env.action_space.seed(run.seed)
     agent = TQCAgent(env.observation_space, env.action_space, agent_config, resolve_device(run.device))
-    # never more room than the run has steps (a small buffer stays in RAM, see online_buffer)
-    buffer = online_buffer(min(run.buffer_size, run.steps), scratch_dir=out / "replay_memmap")
+    # RAM up to 2 GiB of transitions (flat observations need little), a memmap beyond
+    obs_floats = int(np.prod(env.observation_space.shape))
+    transition_bytes = 4 * (2 * obs_floats + int(np.prod(env.action_space.shape or (1,))) + 1) + 3
+    buffer = online_buffer(
+        run.buffer_size, memmap_above=max(200_000, 2**31 // transition_bytes), scratch_dir=out / "replay_memmap"
+    )
     replay = MixedReplay(buffer, None, ratio=0.0)
     config = _run_config(run, agent_config)
     step, episode, elapsed = 0, 0, 0.0
