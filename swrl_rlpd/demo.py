@@ -22,14 +22,14 @@ from pathlib import Path
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
-SHIPPED_DATASET = Path("datasets/handwheel_manual")
+SHIPPED_DATASET = Path(__file__).resolve().parents[1] / "datasets" / "handwheel_manual"
 MARKER = "demo.json"  # written into --out, so a rerun only ever deletes a folder the demo made
 
 
 @dataclasses.dataclass
 class DemoConfig:
     out: str = dataclasses.field(default="runs/demo", metadata={"help": "demo folder (replaced on rerun)"})
-    steps: int = dataclasses.field(default=12_000, metadata={"help": "SwRL env steps"})
+    steps: int = dataclasses.field(default=15_000, metadata={"help": "SwRL env steps"})
     cases: int = dataclasses.field(default=6, metadata={"help": "evaluation cases (drawn from the ranges)"})
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
     dataset: str = dataclasses.field(default=str(SHIPPED_DATASET), metadata={"help": "Manual LeRobot dataset"})

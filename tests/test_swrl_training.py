@@ -60,6 +60,8 @@ def _params(agent) -> torch.Tensor:
 
 def test_both_policies_learn_from_the_same_steps_with_their_own_rewards(tmp_path):
     t = _trainer(tmp_path)
+    # valve task without --dataset: the shipped Manual data, mixed 1:1 into both policies' batches
+    assert t.datasets == (DATASET,) and t.ratios == {"sk": 0.5, "sr": 0.5}
     before = {n: _params(a) for n, a in t.agents.items()}
     summary = t.train()
     steps = summary["env_steps"]
