@@ -1,7 +1,8 @@
-"""BC: held-out force accuracy on a dataset whose force index is a function of the observation, the
+"""BC: held-out force accuracy on datasets whose force index is a function of the observation (a
+synthetic one and one recorded by the collector with the Manual controller on the fake env), the
 policy interface, the saved run, and refused datasets.
 
-To check a shipped dataset instead, call `_held_out_accuracy(Path("datasets/<name>"), out)`."""
+To check a shipped dataset, point `test_bc_on_a_manual_controller_dataset` at it (one line)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,9 @@ import numpy as np
 import pytest
 import torch
 
+import fake_articulated_env
 from learners_data import force_rule, make_dataset
+from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.cli import main as cli_main
 from swrl_rlpd.datasets import replay, schema
 from swrl_rlpd.learners.bc import BCConfig, BCPolicy, train_bc
@@ -54,6 +57,14 @@ def test_bc_held_out_force_accuracy(dataset, tmp_path):
         np.testing.assert_allclose(again["redundant"], action["redundant"], rtol=1e-6)
         hits += action["force"] == force_rule(window[-1])
     assert hits / len(range(0, len(data), 37)) > 0.9
+
+
+def test_bc_on_a_manual_controller_dataset(tmp_path):
+    root = tmp_path / "manual"  # or a shipped one: Path("datasets/handwheel_manual"), skipping the collection
+    env = f"fake_articulated_env:{fake_articulated_env.ENV_ID}"
+    collect_episodes(CollectConfig(env=env, episodes=20, out=str(root)), progress=False)
+    _, metrics = _held_out_accuracy(root, tmp_path / "run")
+    assert metrics["val_force_accuracy"] > 0.9
 
 
 def test_bc_cli_and_refused_inputs(dataset, tmp_path):
