@@ -18,9 +18,11 @@ given). By default 0.5 on the valve tasks, 0 on the others; `--offline-ratio-sk`
 `--offline-ratio-sr` set it per policy (vanilla uses the S_K value), 0 for online data only.
 
 Presets (`--preset`): `paper` = the paper's sizes (LSTM 256, actor [256, 256], critics
-[512, 512, 512], 5 x 25 quantiles, batch 256, one update per env step), meant for a GPU; `cpu` (the
-default) = sizes and cadence measured so that 100k env steps of SwRL with both policies updating take
-about an hour on 2 cores (figures in the README). Any TQC field given as a flag overrides the preset.
+[512, 512, 512], 5 x 25 quantiles, batch 256, one update per env step), meant for a GPU (on one CPU
+thread an update of both policies takes ~740 ms); `cpu` (the default) = LSTM 64, [128, 128] actor,
+3 x [128, 128] critics, batch 128, 2 updates every 3 env steps: ~49 ms per update of both policies,
+30 env steps/s, 0.93 h per 100k steps on the 2-core machine (`swrl-rlpd bench train`; simulation is
+~2.5 % of the time, so learning sets the pace). Any TQC field given as a flag overrides the preset.
 
 Run folder: `config.json` (trainer, run and agent configs), `train_log.csv` (one row per episode:
 return_sk, return_sr, length, final object joint position, termination, losses),
