@@ -134,7 +134,8 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
         step, episode, elapsed = state["step"], state["episode"], state["time_s"]
         torch.set_rng_state(state["torch_rng"])
         env.action_space.np_random.bit_generator.state = state["action_space_rng"]
-        buffer.loads(replay_dir)
+        if replay_dir.exists():  # absent when the checkpoint was written before the first step
+            buffer.loads(replay_dir)
     out.mkdir(parents=True, exist_ok=True)
     save_config(run, out / "run_config.json")
     save_config(agent_config, out / "agent_config.json")
