@@ -1,11 +1,21 @@
 """`swrl-rlpd bench env`: policy steps/s of each SwRL env against the physics bound, in one run.
 
-The bound is raw `mj_step` on the same compiled scene and the same states: the env's trajectory is
-recorded (one full physics state per policy step) and each state is then stepped for the policy
-step's ticks with the torques it had, with no controller and no Python in between. Actions come
-from a velocity-band rule (force up below the band, down above it, S_R held) so the object
-articulates as in a real episode; choosing actions, recording states and resets happen off the
-clock.
+Method, per object (its default case, so every round compiles the same scene):
+- Rounds: each resets the env (off the clock) and runs up to `steps` policy steps of one
+  articulating episode. Actions come from a velocity-band rule (force up below the band, down above
+  it, S_R held), chosen off the clock, so the object moves as in a real episode.
+- Side by side, step by step: before each env step the full integration state (qpos, qvel, ctrl,
+  warm start, ...) is saved; right after the timed `env.step`, a second MjData of the same model is
+  set to that state and advanced by the policy step's ticks with plain `mj_step` (the torques held
+  at their last value, no controller, no Python in between), also timed. So the bound steps the same
+  scene from the same states, interleaved with the env at a fine grain, and both see the same
+  machine load.
+- Clock: CPU time of the measuring thread (`time.thread_time`), which leaves out time spent waiting
+  for a core on a busy machine; both sides pay the same timer calls.
+- Figures: each object reports its median round (by ratio), so one disturbed round cannot move
+  it: env steps/s, the bound (physics ticks/s / ticks per policy step) and their ratio;
+  `<name>.ratio_min` / `ratio_max` are the extremes over the rounds, i.e. the noise of one run.
+  The top-level figures are means over the objects.
 """
 
 from __future__ import annotations
@@ -18,54 +28,61 @@ import numpy as np
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
 from swrl_rlpd.envs.registration import ENV_IDS
 
-_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # includes ctrl and the solver's warm start
+TARGET_RATIO = 0.8
 
 
-def _measure(env: ArticulatedEnv, steps: int) -> tuple[float, float]:
-    """(env policy steps/s, raw physics ticks/s) over one articulating trajectory."""
-    _, info = env.reset(seed=0)
+def _round(env: ArticulatedEnv, steps: int) -> tuple[int, float, float]:
+    """(policy steps, env seconds, physics seconds) of one episode, measured step by step."""
+    _, info = env.reset(seed=0)  # compiles this round's model; the replay data must belong to it
+    model, data, ticks = env.model, env.data, env.config.policy_ticks
+    replay = mujoco.MjData(model)
+    state = np.zeros(mujoco.mj_stateSize(model, _STATE))
     lo, hi = env.velocity_band
     hold = np.zeros(env.n_redundant, dtype=np.float32)
-    model, data = env.model, env.data
-    states = np.zeros((steps, mujoco.mj_stateSize(model, _STATE)))
-    env_time, n = 0.0, 0
+    clock = time.thread_time
+    env_time = physics_time = 0.0
+    n = 0
     while n < steps:
-        mujoco.mj_getState(model, data, states[n], _STATE)
+        mujoco.mj_getState(model, data, state, _STATE)
         velocity = info["joint_vel_estimate"]
         action = {"force": 0 if velocity < lo else (2 if velocity > hi else 1), "redundant": hold}
-        start = time.perf_counter()
+        start = clock()
         _, _, terminated, truncated, info = env.step(action)
-        env_time += time.perf_counter() - start
+        env_time += clock() - start
+        mujoco.mj_setState(model, replay, state, _STATE)
+        start = clock()
+        mujoco.mj_step(model, replay, nstep=ticks)
+        physics_time += clock() - start
         n += 1
         if terminated or truncated:
-            break  # a new reset would compile a new scene; the recorded states are enough
-    ticks = env.config.policy_ticks
-    replay = mujoco.MjData(model)
-    physics_time = 0.0
-    for state in states[:n]:
-        mujoco.mj_setState(model, replay, state, _STATE)
-        start = time.perf_counter()
-        mujoco.mj_step(model, replay, nstep=ticks)
-        physics_time += time.perf_counter() - start
-    return n / env_time, n * ticks / physics_time
+            break
+    return n, env_time, physics_time
+
+
+def _measure(name: str, steps: int, rounds: int) -> dict:
+    env = ArticulatedEnv(name, config=EnvConfig(randomise=False))
+    results = sorted((physics / env_time, n, env_time, physics) for n, env_time, physics in
+                     (_round(env, steps) for _ in range(rounds)))
+    env.close()
+    ratio, n, env_time, physics_time = results[len(results) // 2]
+    return {
+        f"{name}.env_steps_per_s": round(n / env_time, 1),
+        f"{name}.physics_bound_steps_per_s": round(n / physics_time, 1),  # a bound step = policy_ticks ticks
+        f"{name}.ratio": round(ratio, 3),
+        f"{name}.ratio_min": round(results[0][0], 3),
+        f"{name}.ratio_max": round(results[-1][0], 3),
+    }
 
 
 def run(quick: bool = False) -> dict:
-    steps = 200 if quick else 500
-    result: dict = {}
-    for name in ENV_IDS.values():
-        env = ArticulatedEnv(name, config=EnvConfig(randomise=False))
-        env_rate, tick_rate = _measure(env, steps)
-        bound = tick_rate / env.config.policy_ticks
-        env.close()
-        result[f"{name}.env_steps_per_s"] = round(env_rate, 1)
-        result[f"{name}.physics_bound_steps_per_s"] = round(bound, 1)
-        result[f"{name}.ratio"] = round(env_rate / bound, 3)
+    steps, rounds = (100, 3) if quick else (300, 5)  # odd: the median round is one round
     names = list(ENV_IDS.values())
-    result["env_steps_per_s"] = round(float(np.mean([result[f"{n}.env_steps_per_s"] for n in names])), 1)
-    result["physics_bound_steps_per_s"] = round(
-        float(np.mean([result[f"{n}.physics_bound_steps_per_s"] for n in names])), 1
-    )
-    result["ratio"] = round(float(np.mean([result[f"{n}.ratio"] for n in names])), 3)
-    result["target_ratio"] = 0.8
+    result: dict = {}
+    for name in names:
+        result.update(_measure(name, steps, rounds))
+    for key in ("env_steps_per_s", "physics_bound_steps_per_s", "ratio"):
+        result[key] = round(float(np.mean([result[f"{n}.{key}"] for n in names])), 3 if key == "ratio" else 1)
+    result["target_ratio"] = TARGET_RATIO
+    result["steps_per_round"], result["rounds"] = steps, rounds
     return result
