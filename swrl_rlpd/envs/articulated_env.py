@@ -20,20 +20,26 @@ import numpy as np
 
 from swrl_rlpd.envs import observation as obs_layout
 from swrl_rlpd.envs.cases import default_case, make_case, sample_case
-from swrl_rlpd.envs.controller.interface import SimulationDiverged
+from swrl_rlpd.envs.controller.interface import STATE_SIZE, SimulationDiverged
 from swrl_rlpd.envs.grasp import choose_grasp, solve_ik
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
-from swrl_rlpd.envs.rewards import ContactMonitor, joint_limit_reached, redundant_reward, velocity_reward
+from swrl_rlpd.envs.rewards import (
+    collision_penalty, contact_classes, joint_limit_reached, redundant_reward, velocity_reward,
+)
 from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, TAU_MAX, RobotIndices
 from swrl_rlpd.envs.scene import CAMERA, build_scene
 from swrl_rlpd.envs.subspaces import decompose
 
 TICK = 0.001
 MAX_DRAWS = 20
-Q_MID = 0.5 * (Q_MIN + Q_MAX)
-Q_INV_HALF_RANGE = 2.0 / (Q_MAX - Q_MIN)  # normalise_q, inlined for the per-step frame
-INV_TAU_MAX = 1.0 / TAU_MAX
+# The frame as (raw - offset) * scale, clipped, from the controller's read_state (+ the velocity
+# estimate): normalise_q on q, / TAU_MAX on the torque, the TCP pose as it is. A zero offset and a
+# unit scale change no bits, so every slot gets exactly the arithmetic it would get on its own.
+_FRAME_OFFSET = np.concatenate([0.5 * (Q_MIN + Q_MAX), np.zeros(obs_layout.FRAME_SIZE - 7)])
+_FRAME_SCALE = np.concatenate([2.0 / (Q_MAX - Q_MIN), 1.0 / TAU_MAX, np.ones(obs_layout.FRAME_SIZE - 14)])
+_FRAME_LOW, _FRAME_HIGH = obs_layout.FRAME_LOW.astype(np.float64), obs_layout.FRAME_HIGH.astype(np.float64)
+assert STATE_SIZE == obs_layout.JOINT_VEL_ESTIMATE.start  # read_state fills every frame slot but the last
 
 
 @dataclass
@@ -122,10 +128,12 @@ class ArticulatedEnv(gym.Env):
             }
         )
         self._selection = self.subspaces.selection
-        self._deltas = np.array(self.force_deltas)
         self._kp, self._kd = np.full(6, config.kp), np.full(6, config.kd)
         self._zero6 = np.zeros(6)
-        self._frame_buf = np.zeros(obs_layout.FRAME_SIZE, dtype=np.float32)
+        self._raw = np.zeros(obs_layout.FRAME_SIZE)  # read_state's values, then the velocity estimate
+        self._state = self._raw[:STATE_SIZE]
+        self._tcp = self._raw[obs_layout.TCP_POS]  # the TCP position in {O} of the last read
+        self._scaled = np.zeros(obs_layout.FRAME_SIZE)
         self._renderer = None
         self._renderer_model = None
         self.model = self.data = self.controller = None
@@ -164,7 +172,7 @@ class ArticulatedEnv(gym.Env):
         self.scene, self.model = scene, scene.model
         self.data = mujoco.MjData(self.model)
         self.robot = RobotIndices.from_model(self.model)
-        self.contacts = ContactMonitor(scene.robot_geom, scene.finger_geom, scene.object_geom)
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel  # views, made once per scene
         mujoco.mj_forward(self.model, self.data)
         self.frame_pos = self.data.xpos[scene.frame_body].copy()
         self.frame_rot = self.data.xmat[scene.frame_body].reshape(3, 3).copy()
@@ -186,6 +194,7 @@ class ArticulatedEnv(gym.Env):
         grasp_quat = np.zeros(4)
         mujoco.mju_mat2Quat(grasp_quat, rot.reshape(9))
         self.controller = ctrl = self._controller_cls(m, d)
+        ctrl.set_contact_classes(contact_classes(self.scene.robot_geom, self.scene.finger_geom, self.scene.object_geom))
         ctrl.set_object_frame(self.frame_pos, self.frame_rot)
         ctrl.set_gains(self._kp, self._kd)
         ctrl.set_selection(np.ones(6))
@@ -204,66 +213,66 @@ class ArticulatedEnv(gym.Env):
     def _start_articulation(self) -> None:
         self.controller.set_selection(self._selection)
         self.force = float(self.config.initial_force)
-        self._prev_redundant = np.zeros(self.n_redundant)
+        self._prev_redundant = [0.0] * self.n_redundant
         self._steps = 0
         self._no_grasp_steps = 0
         self._done = False
-        tcp_pos, tcp_rot = self.controller.tcp_pose()
-        self._prev_tcp_coord = self._tcp_coordinate(tcp_pos)
+        self.controller.read_state(self._state)
+        self._prev_tcp_coord = self._tcp_coordinate()
         self._vel_estimate = 0.0
-        self.n_finger_contacts, _ = self.contacts.measure(self.model, self.data)
-        frame = self._frame(tcp_pos, tcp_rot)
-        self._obs = np.tile(frame, (obs_layout.HISTORY, 1))
+        self.n_finger_contacts, _ = self.controller.contact_report()
+        self._obs = np.tile(self._frame().astype(np.float32), (obs_layout.HISTORY, 1))
+        self._newest = self._obs[-1]
 
     # ------------------------------------------------------------------ step
     def step(self, action):
         if self._done:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
         force_index, redundant = self._check_action(action)
-        cfg = self.config
-        self.force = min(cfg.max_force, max(0.0, self.force + self._deltas[force_index] * cfg.force_scale))
-        self.planner.integrate(redundant)
-        d = self.data
-        q = float(d.qpos[self.scene.joint_qpos])
-        qdot = float(d.qvel[self.scene.joint_dof])
+        cfg, planner, ctrl = self.config, self.planner, self.controller
+        self.force = min(cfg.max_force, max(0.0, self.force + self.force_deltas[force_index] * cfg.force_scale))
+        planner.integrate(redundant)
+        q = self._qpos.item(self.scene.joint_qpos)
+        qdot = self._qvel.item(self.scene.joint_dof)
         # aim at where the handle will be at the end of this step
-        pos, quat, vel = self.planner.reference(q + qdot * self.dt, qdot)
-        tcp_pos, _ = self.controller.tcp_pose()
-        wrench = self.planner.force(tcp_pos, self.force)
+        pos, quat, vel = planner.reference(q + qdot * self.dt, qdot)
+        # the state has not changed since the last read, so its TCP position is the current one
+        wrench = planner.force(self._tcp, self.force)
         self._steps += 1
         termination = ""
         try:
-            self.controller.set_target(pos, quat, vel, wrench, cfg.policy_ticks)
-            self.controller.step(cfg.policy_ticks)
+            ctrl.set_target(pos, quat, vel, wrench, cfg.policy_ticks)
+            ctrl.step(cfg.policy_ticks)
         except SimulationDiverged:
             termination = "diverged"
         if termination:
             reward_sk = reward_sr = cfg.terminal_reward
-            vel_true = 0.0
         else:
-            tcp_pos, tcp_rot = self.controller.tcp_pose()
-            coord = self._tcp_coordinate(tcp_pos)
+            ctrl.read_state(self._state)
+            coord = self._tcp_coordinate()
             delta = coord - self._prev_tcp_coord
-            if self.planner.revolute:
+            if planner.revolute:
                 delta = (delta + math.pi) % (2 * math.pi) - math.pi
             self._vel_estimate = delta / self.dt
             self._prev_tcp_coord = coord
-            frame = self._frame(tcp_pos, tcp_rot)
+            frame = self._frame()
             self._obs[:-1] = self._obs[1:]
-            self._obs[-1] = frame
-            self.n_finger_contacts, collision = self.contacts.measure(self.model, d)
+            self._newest[:] = frame
+            self.n_finger_contacts, forces = ctrl.contact_report()
             self._no_grasp_steps = 0 if self.n_finger_contacts >= cfg.min_finger_contacts else self._no_grasp_steps + 1
-            vel_true = float(d.qvel[self.scene.joint_dof])
-            change = float(np.abs(redundant - self._prev_redundant).sum())
+            vel_true = self._qvel.item(self.scene.joint_dof)
+            change = 0.0
+            for new, old in zip(redundant, self._prev_redundant):
+                change += abs(new - old)
             reward_sk = velocity_reward(vel_true, self.velocity_band)
-            reward_sr = redundant_reward(change, collision, cfg.k1, cfg.k2)
-            if joint_limit_reached(frame[obs_layout.Q_NORM], cfg.joint_limit_threshold):
+            reward_sr = redundant_reward(change, collision_penalty(forces), cfg.k1, cfg.k2)
+            if joint_limit_reached(self._newest[obs_layout.Q_NORM].tolist(), cfg.joint_limit_threshold):
                 termination = "joint_limit"
             elif self._no_grasp_steps >= cfg.grasp_lost_steps:
                 termination = "grasp_lost"
             if termination:
                 reward_sk = reward_sr = cfg.terminal_reward
-        self._prev_redundant[:] = redundant
+        self._prev_redundant = redundant
         terminated = bool(termination)
         truncated = not terminated and self._steps >= self.max_steps
         if truncated:
@@ -272,7 +281,7 @@ class ArticulatedEnv(gym.Env):
         info = self._info(reward_sk, reward_sr, termination, truncated)
         return self._obs.copy(), reward_sk + reward_sr, terminated, truncated, info
 
-    def _check_action(self, action) -> tuple[int, np.ndarray]:
+    def _check_action(self, action) -> tuple[int, list[float]]:
         if not isinstance(action, dict) or len(action) != 2 or "force" not in action or "redundant" not in action:
             got = sorted(action) if isinstance(action, dict) else type(action).__name__
             raise ValueError(f"action must be a dict with keys ['force', 'redundant'], got {got}")
@@ -286,34 +295,38 @@ class ArticulatedEnv(gym.Env):
             index = int(arr.reshape(()))
         if not 0 <= index < len(self.force_deltas):
             raise ValueError(f"action['force'] = {index} is out of range: choose 0..{len(self.force_deltas) - 1}")
-        redundant = np.asarray(action["redundant"], dtype=np.float64)
+        redundant = action["redundant"]
+        if type(redundant) is not np.ndarray or redundant.dtype.kind != "f":
+            redundant = np.asarray(redundant, dtype=np.float64)
         if redundant.shape != (self.n_redundant,):
             raise ValueError(f"action['redundant'] must have shape ({self.n_redundant},), got {redundant.shape}")
-        # NaN fails both comparisons, so one test covers "finite" and "in [-1, 1]"
-        if self.n_redundant and not (redundant.min() >= -1.0 - 1e-6 and redundant.max() <= 1.0 + 1e-6):
-            problem = "finite" if not np.all(np.isfinite(redundant)) else "in [-1, 1]"
-            raise ValueError(f"action['redundant'] must be {problem}, got {redundant.tolist()}")
-        return index, redundant
+        values = redundant.tolist()  # n_R <= 3 Python floats (exact for float32 too) beat numpy
+        for value in values:
+            # NaN fails both comparisons, so one test covers "finite" and "in [-1, 1]"
+            if not -1.0 - 1e-6 <= value <= 1.0 + 1e-6:
+                problem = "finite" if not all(map(math.isfinite, values)) else "in [-1, 1]"
+                raise ValueError(f"action['redundant'] must be {problem}, got {values}")
+        return index, values
 
     # ------------------------------------------------------------------ observation / info
-    def _tcp_coordinate(self, tcp_pos: np.ndarray) -> float:
-        """The object joint coordinate read off the TCP: its angle about {O} z (revolute) or its
-        position along {O} z (prismatic)."""
+    def _tcp_coordinate(self) -> float:
+        """The object joint coordinate read off the last TCP position: its angle about {O} z
+        (revolute) or its position along {O} z (prismatic)."""
+        tcp = self._tcp
         if self.planner.revolute:
-            return math.atan2(tcp_pos[1], tcp_pos[0])
-        return float(tcp_pos[2])
+            return math.atan2(tcp.item(1), tcp.item(0))
+        return tcp.item(2)
 
-    def _frame(self, tcp_pos: np.ndarray, tcp_rot: np.ndarray) -> np.ndarray:
-        """The observation frame (observation.py layout), written into a reused buffer."""
-        frame = self._frame_buf
-        frame[obs_layout.Q_NORM] = (self.data.qpos[self.robot.arm_qpos] - Q_MID) * Q_INV_HALF_RANGE
-        frame[obs_layout.TAU_SCALED] = self.controller.torque * INV_TAU_MAX
-        frame[obs_layout.TCP_POS] = tcp_pos
-        frame[obs_layout.TCP_ROT] = tcp_rot.reshape(9)
-        frame[obs_layout.JOINT_VEL_ESTIMATE] = self._vel_estimate
-        np.minimum(frame, obs_layout.FRAME_HIGH, out=frame)
-        np.maximum(frame, obs_layout.FRAME_LOW, out=frame)
-        return frame
+    def _frame(self) -> np.ndarray:
+        """The observation frame (observation.py layout) from the last read_state, in float64 (the
+        window's float32 assignment rounds it, as the layout's clip bounds are float32 values)."""
+        raw, scaled = self._raw, self._scaled
+        raw[obs_layout.JOINT_VEL_ESTIMATE.start] = self._vel_estimate
+        np.subtract(raw, _FRAME_OFFSET, out=scaled)
+        np.multiply(scaled, _FRAME_SCALE, out=scaled)
+        np.minimum(scaled, _FRAME_HIGH, out=scaled)
+        np.maximum(scaled, _FRAME_LOW, out=scaled)
+        return scaled
 
     def _info(self, reward_sk: float, reward_sr: float, termination: str, truncated: bool) -> dict:
         d = self.data

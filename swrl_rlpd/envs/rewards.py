@@ -7,15 +7,18 @@ undefined for a force magnitude; we read it as a penalty that grows with every c
 normal force c_F (N) and vanishes without collisions. Collisions are contacts that involve a robot
 geom and are not the grasp: robot vs world/object/robot, except finger geoms touching the object.
 A failure termination (joint-limit boundary, grasp lost, divergence) gives both policies the
-terminal reward instead; the time limit is a truncation, not a failure.
+terminal reward instead; the time limit is a truncation, not a failure. Reaching the object's own
+end stop in the opening direction ("object_limit") ends the episode as a success: terminated (the
+object cannot move further, so there is nothing to bootstrap) with the ordinary step rewards.
 """
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
-TERMINATIONS = ("", "joint_limit", "grasp_lost", "diverged", "time_limit")
+from swrl_rlpd.envs.controller.interface import CONTACT_COUNTED, CONTACT_FORCES, CONTACT_IGNORED
+
+TERMINATIONS = ("", "joint_limit", "grasp_lost", "diverged", "object_limit", "time_limit")
 
 
 def velocity_reward(velocity: float, band: tuple[float, float]) -> float:
@@ -26,35 +29,23 @@ def redundant_reward(action_change_l1: float, collision_penalty: float, k1: floa
     return 1.0 - k1 * action_change_l1 - k2 * collision_penalty
 
 
-class ContactMonitor:
-    """Counts finger-object contacts and sums the collision penalty from `data.contact`.
-
-    Reads the normal force straight from `efc_force`, which holds it for elliptic friction cones
-    (the scene's setting)."""
-
-    OTHER, GRASP, COLLISION = 0, 1, 2
-
-    def __init__(self, robot_geom: np.ndarray, finger_geom: np.ndarray, object_geom: np.ndarray):
-        # one lookup per contact instead of several mask operations: kind[g1, g2]
-        grasp = np.outer(finger_geom, object_geom) | np.outer(object_geom, finger_geom)
-        collision = (robot_geom[:, None] | robot_geom[None, :]) & ~grasp
-        self.kind = np.where(grasp, self.GRASP, np.where(collision, self.COLLISION, self.OTHER)).astype(np.int8)
-
-    def measure(self, model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, float]:
-        """(finger-object contact count, sum of log(1 + normal force) over collisions)."""
-        if data.ncon == 0:
-            return 0, 0.0
-        contact = data.contact
-        geom = contact.geom
-        kind = self.kind[geom[:, 0], geom[:, 1]]
-        n_grasp = int(np.count_nonzero(kind == self.GRASP))
-        collision = kind == self.COLLISION
-        if not collision.any():
-            return n_grasp, 0.0
-        address = contact.efc_address[collision]
-        forces = data.efc_force[address[address >= 0]]
-        return n_grasp, float(np.log1p(np.abs(forces)).sum())
+def contact_classes(robot_geom: np.ndarray, finger_geom: np.ndarray, object_geom: np.ndarray) -> np.ndarray:
+    """The controller's per-geom-pair contact classes (see `set_contact_classes`): finger-object
+    contacts are the grasp and are counted; the other contacts with a robot geom are collisions,
+    whose normal forces are reported."""
+    grasp = np.outer(finger_geom, object_geom) | np.outer(object_geom, finger_geom)
+    collision = (robot_geom[:, None] | robot_geom[None, :]) & ~grasp
+    return np.where(grasp, CONTACT_COUNTED, np.where(collision, CONTACT_FORCES, CONTACT_IGNORED)).astype(np.int8)
 
 
-def joint_limit_reached(q_norm: np.ndarray, threshold: float) -> bool:
-    return bool(np.abs(q_norm).max() > threshold)
+def collision_penalty(forces: list[float]) -> float:
+    """sum over collisions of log(1 + |c_F|), from the normal forces the controller reports (read
+    from efc_force, which holds the normal force for elliptic friction cones, the scene's setting)."""
+    return float(np.log1p(np.abs(np.asarray(forces))).sum()) if forces else 0.0
+
+
+def joint_limit_reached(q_norm: list[float], threshold: float) -> bool:
+    """Any normalised joint position beyond the threshold. q_norm holds the observation's float32
+    values, so the threshold is compared as float32 too (as numpy compares a float32 array)."""
+    limit = float(np.float32(threshold))
+    return max(abs(q) for q in q_norm) > limit

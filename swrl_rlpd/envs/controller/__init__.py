@@ -25,3 +25,6 @@ class HybridController(ControllerBase):
         # The hot path (100 Hz per env): the C++ core checks the arrays itself, with the same
         # ValueErrors as ControllerBase.set_target, at a fraction of the cost.
         self._core.set_target(pos, quat, vel, force, check_ticks("n_ticks", n_ticks))
+
+    def read_state(self, out) -> None:
+        self._core.read_state(out)  # also per step: the C++ core checks the buffer itself

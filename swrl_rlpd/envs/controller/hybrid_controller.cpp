@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@ namespace py = pybind11;
 namespace {
 
 constexpr int kArm = 7;
+constexpr int kStateSize = 2 * kArm + 3 + 9;  // ReadState: q, torque, TCP pos, TCP rot
 using Arm = std::array<double, kArm>;
 using ArmIdx = std::array<int, kArm>;
 using Vec6 = std::array<double, 6>;
@@ -250,6 +252,51 @@ class HybridCore {
     return {pos, rot};
   }
 
+  // Per-step readout without allocations: out (26 float64) <- arm q (7), last torque (7), TCP
+  // position (3) and row-major rotation (9) in {O}, after refreshing the kinematics. It checks
+  // its buffer itself (a copy would silently drop the writes), like SetTarget.
+  void ReadState(const py::object& buffer) {
+    const bool ok = py::isinstance<py::array>(buffer);
+    py::array out = ok ? py::reinterpret_borrow<py::array>(buffer) : py::array();
+    if (!ok || !out.dtype().is(py::dtype::of<double>()) || out.ndim() != 1 ||
+        out.shape(0) != kStateSize || !(out.flags() & py::array::c_style) || !out.writeable())
+      throw py::value_error("out must be a writeable, contiguous float64 array of shape (" +
+                            std::to_string(kStateSize) + ",)");
+    double* o = static_cast<double*>(out.mutable_data());
+    mj_kinematics(m_, d_);
+    for (int j = 0; j < kArm; ++j) {
+      o[j] = d_->qpos[arm_qpos_[j]];
+      o[kArm + j] = tau_[j];
+    }
+    TcpInObject(o + 2 * kArm, o + 2 * kArm + 3);
+  }
+
+  // classes[g1 * ngeom + g2]: 0 ignore the pair, 1 count its contacts, 2 report their normal forces.
+  void SetContactClasses(const py::array_t<std::int8_t, py::array::c_style | py::array::forcecast>& c) {
+    contact_classes_.assign(c.data(), c.data() + c.size());
+  }
+
+  // (contacts of class-1 pairs, normal forces of the class-2 contacts that have constraint rows)
+  // over data.contact, i.e. the contacts of the last tick's collision stage.
+  py::tuple ContactReport() const {
+    if (contact_classes_.empty())
+      throw std::runtime_error("contact_report needs set_contact_classes(...) first");
+    const int ngeom = static_cast<int>(m_->ngeom);
+    int counted = 0;
+    py::list forces;
+    for (int i = 0; i < d_->ncon; ++i) {
+      const mjContact& c = d_->contact[i];
+      if (c.geom[0] < 0 || c.geom[1] < 0) continue;  // flex contacts carry no geom pair
+      const int kind = contact_classes_[c.geom[0] * ngeom + c.geom[1]];
+      if (kind == 1) {
+        ++counted;
+      } else if (kind == 2 && c.efc_address >= 0) {
+        forces.append(d_->efc_force[c.efc_address]);
+      }
+    }
+    return py::make_tuple(counted, forces);
+  }
+
  private:
   template <size_t N>
   static py::array_t<double> ToArray(const std::array<double, N>& a) {
@@ -424,6 +471,7 @@ class HybridCore {
   bool reached_ = false;  // current_ equals target_ (set once the last tick interpolated)
   Arm tau_;
   double manipulability_ = 0;
+  std::vector<std::int8_t> contact_classes_;  // ngeom x ngeom, empty until set
 };
 
 }  // namespace
@@ -450,5 +498,8 @@ PYBIND11_MODULE(_hybrid_controller, mod) {
       .def("torque", &HybridCore::Torque)
       .def("manipulability", &HybridCore::Manipulability)
       .def("joint_limit_margins", &HybridCore::JointLimitMargins)
-      .def("tcp_pose", &HybridCore::TcpPose);
+      .def("tcp_pose", &HybridCore::TcpPose)
+      .def("read_state", &HybridCore::ReadState)
+      .def("set_contact_classes", &HybridCore::SetContactClasses)
+      .def("contact_report", &HybridCore::ContactReport);
 }

@@ -18,6 +18,8 @@ import numpy as np
 from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, RobotIndices
 
 STATUS_OK, STATUS_BAD_STATE, STATUS_WARNING, STATUS_BAD_TORQUE = 0, 1, 2, 3
+STATE_SIZE = 26  # read_state: arm q (7), last torque (7), TCP position (3), row-major TCP rotation (9) in {O}
+CONTACT_IGNORED, CONTACT_COUNTED, CONTACT_FORCES = 0, 1, 2  # set_contact_classes: what each geom pair reports
 _STATUS_TEXT = {
     STATUS_BAD_STATE: "the state became non-finite (NaN/inf in qpos, qvel or qacc)",
     STATUS_WARNING: "MuJoCo reported an instability (bad qpos/qvel/qacc warning) and reset the data",
@@ -97,6 +99,26 @@ def _gains(kp, kd) -> tuple[np.ndarray, np.ndarray]:
         if np.any(gain < 0):
             raise ValueError(f"{name} must be non-negative, got {gain.tolist()}")
     return kp, kd
+
+
+def check_state_buffer(out) -> np.ndarray:
+    if not (
+        type(out) is np.ndarray and out.dtype == np.float64 and out.shape == (STATE_SIZE,)
+        and out.flags.c_contiguous and out.flags.writeable
+    ):
+        raise ValueError(f"out must be a writeable, contiguous float64 array of shape ({STATE_SIZE},)")
+    return out
+
+
+def _contact_classes(value, ngeom: int) -> np.ndarray:
+    classes = np.asarray(value)
+    if classes.shape != (ngeom, ngeom) or not np.issubdtype(classes.dtype, np.integer):
+        raise ValueError(f"classes must be an integer array of shape (ngeom, ngeom) = ({ngeom}, {ngeom}), "
+                         f"got {classes.dtype} of shape {classes.shape}")
+    if not np.isin(classes, (CONTACT_IGNORED, CONTACT_COUNTED, CONTACT_FORCES)).all():
+        raise ValueError("classes must hold 0 (ignore the pair), 1 (count its contacts) or 2 (report their normal "
+                         f"forces), got values {np.unique(classes).tolist()}")
+    return np.ascontiguousarray(classes, dtype=np.int8)
 
 
 def _selection(value) -> np.ndarray:
@@ -196,3 +218,18 @@ class ControllerBase:
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         pos, rot = self._core.tcp_pose()
         return np.asarray(pos), np.asarray(rot)
+
+    def read_state(self, out: np.ndarray) -> None:
+        """Per-step readout into `out` (STATE_SIZE float64): arm q, last torque, TCP position and
+        row-major rotation in {O} (the same pose as tcp_pose()), without allocating."""
+        self._core.read_state(check_state_buffer(out))
+
+    def set_contact_classes(self, classes) -> None:
+        """What contact_report counts: classes[g1, g2] for each geom pair, CONTACT_IGNORED (0),
+        CONTACT_COUNTED (1) or CONTACT_FORCES (2); give both orders of a pair."""
+        self._core.set_contact_classes(_contact_classes(classes, self.model.ngeom))
+
+    def contact_report(self) -> tuple[int, list[float]]:
+        """(number of CONTACT_COUNTED contacts, normal forces in N of the CONTACT_FORCES contacts that have
+        constraint rows, in data.contact order) over the contacts of the last tick."""
+        return self._core.contact_report()

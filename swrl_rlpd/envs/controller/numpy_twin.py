@@ -11,6 +11,9 @@ import mujoco
 import numpy as np
 
 from swrl_rlpd.envs.controller.interface import (
+    CONTACT_COUNTED,
+    CONTACT_FORCES,
+    CONTACT_IGNORED,
     STATUS_BAD_STATE,
     STATUS_BAD_TORQUE,
     STATUS_OK,
@@ -77,6 +80,7 @@ class NumpyCore:
         self.n_ticks = self.tick = 1
         self.tau = np.zeros(7)
         self.w = 0.0
+        self.contact_classes = None
         nv = model.nv
         self.jac = np.zeros((6, nv))
         self.jminv = np.zeros((6, nv))
@@ -158,6 +162,28 @@ class NumpyCore:
     def tcp_pose(self):
         mujoco.mj_kinematics(self.m, self.d)
         return self._tcp_in_object()
+
+    def read_state(self, out):
+        pos, rot = self.tcp_pose()
+        out[:7] = self.d.qpos[self.arm_qpos]
+        out[7:14] = self.tau
+        out[14:17] = pos
+        out[17:26] = rot.reshape(9)
+
+    def set_contact_classes(self, classes):
+        self.contact_classes = np.array(classes)
+
+    def contact_report(self):
+        if self.contact_classes is None:
+            raise RuntimeError("contact_report needs set_contact_classes(...) first")
+        d = self.d
+        if d.ncon == 0:
+            return 0, []
+        geom = d.contact.geom
+        paired = (geom >= 0).all(axis=1)  # flex contacts carry no geom pair
+        kind = np.where(paired, self.contact_classes[geom[:, 0], geom[:, 1]], CONTACT_IGNORED)
+        address = d.contact.efc_address[kind == CONTACT_FORCES]
+        return int(np.count_nonzero(kind == CONTACT_COUNTED)), d.efc_force[address[address >= 0]].tolist()
 
     def _fail(self, status, tick):
         self.tau = np.zeros(7)
