@@ -55,33 +55,38 @@ class GeometricPlanner:
             )
         self.offset = [0.0] * len(self._components)
         self.rate = [0.0] * len(self._components)
+        # the same offsets and rates per {O} axis (zero where the axis is not in S_R), kept by
+        # integrate so reference reads them directly
+        self._trans, self._trans_rate = [0.0] * 3, [0.0] * 3
+        self._rotvec, self._rot_rate = [0.0] * 3, [0.0] * 3
         self._q_off = np.zeros(4)
         self._q_joint = np.zeros(4)
-        self._q_tmp = np.zeros(4)
+        self._q_tmp = self.grasp_quat.copy()  # the grasp turned by the S_R rotation ...
+        self._q_tmp_rotvec = [0.0] * 3  # ... of this rotation vector
         self._axis_buf = np.zeros(3)
-        self.pos = np.zeros(3)
+        # pos and twist in one buffer, so one assignment writes both
+        self._pos_vel = np.zeros(9)
+        self.pos, self.vel = self._pos_vel[:3], self._pos_vel[3:]
         self.quat = np.zeros(4)
-        self.vel = np.zeros(6)
         self.wrench = np.zeros(6)
 
     def integrate(self, accel) -> None:
         """Advance the S_R offsets by one policy step under accelerations `accel` in [-1, 1]."""
         dt = self.dt
-        for k, (_, _, scale_dt, max_offset, max_rate) in enumerate(self._components):
+        for k, (rot, axis, scale_dt, max_offset, max_rate) in enumerate(self._components):
             rate = min(max_rate, max(-max_rate, self.rate[k] + float(accel[k]) * scale_dt))
             offset = self.offset[k] + rate * dt
             if abs(offset) > max_offset:  # at the clamp the offset stops instead of pushing on
                 offset, rate = math.copysign(max_offset, offset), 0.0
             self.offset[k], self.rate[k] = offset, rate
-
-    def reference(self, q: float, qdot: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(pos, quat wxyz, twist) in {O} for the object at joint position q moving at qdot."""
-        trans, trans_rate, rotvec, rot_rate = [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3
-        for k, (rot, axis, _, _, _) in enumerate(self._components):
             if rot:
-                rotvec[axis], rot_rate[axis] = self.offset[k], self.rate[k]
+                self._rotvec[axis], self._rot_rate[axis] = offset, rate
             else:
-                trans[axis], trans_rate[axis] = self.offset[k], self.rate[k]
+                self._trans[axis], self._trans_rate[axis] = offset, rate
+        rotvec = self._rotvec
+        if rotvec == self._q_tmp_rotvec:
+            return  # the S_R rotation has not changed, nor has the grasp it turns
+        self._q_tmp_rotvec = rotvec.copy()
         angle = math.sqrt(rotvec[0] ** 2 + rotvec[1] ** 2 + rotvec[2] ** 2)
         if angle > 1e-12:
             self._axis_buf[:] = rotvec
@@ -90,16 +95,22 @@ class GeometricPlanner:
             mujoco.mju_mulQuat(self._q_tmp, self._q_off, self.grasp_quat)
         else:
             self._q_tmp[:] = self.grasp_quat
+
+    def reference(self, q: float, qdot: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(pos, quat wxyz, twist) in {O} for the object at joint position q moving at qdot."""
+        trans, trans_rate, rot_rate = self._trans, self._trans_rate, self._rot_rate
         gp = self.grasp_pos
         lx, ly, lz = gp[0] + trans[0], gp[1] + trans[1], gp[2] + trans[2]
         if self.revolute:
             c, s = math.cos(q), math.sin(q)
             px, py = c * lx - s * ly, s * lx + c * ly
-            self.pos[:] = (px, py, lz)
-            self._q_joint[:] = (math.cos(q / 2), 0.0, 0.0, math.sin(q / 2))
+            self._q_joint[0], self._q_joint[3] = math.cos(q / 2), math.sin(q / 2)
             mujoco.mju_mulQuat(self.quat, self._q_joint, self._q_tmp)
             # d/dt of Rz(q) p is qdot z x p; the offset rates turn with the handle
-            self.vel[:] = (
+            self._pos_vel[:] = (
+                px,
+                py,
+                lz,
                 -qdot * py + c * trans_rate[0] - s * trans_rate[1],
                 qdot * px + s * trans_rate[0] + c * trans_rate[1],
                 trans_rate[2],
@@ -108,21 +119,23 @@ class GeometricPlanner:
                 qdot + rot_rate[2],
             )
         else:
-            self.pos[:] = (lx, ly, lz + q)
             self.quat[:] = self._q_tmp
-            self.vel[:] = (trans_rate[0], trans_rate[1], trans_rate[2] + qdot, rot_rate[0], rot_rate[1], rot_rate[2])
+            self._pos_vel[:] = (
+                lx, ly, lz + q,
+                trans_rate[0], trans_rate[1], trans_rate[2] + qdot, rot_rate[0], rot_rate[1], rot_rate[2],
+            )
         return self.pos, self.quat, self.vel
 
     def force(self, tcp_pos: np.ndarray, magnitude: float) -> np.ndarray:
         """The S_K wrench in {O}: along z for a prismatic joint, along w x r (the tangent at the
         current TCP position r) for a revolute one."""
-        self.wrench[:] = 0.0
         if self.revolute:
             tx, ty = -tcp_pos[1], tcp_pos[0]
             norm = math.hypot(tx, ty)
             if norm > 1e-9:
-                self.wrench[0] = magnitude * tx / norm
-                self.wrench[1] = magnitude * ty / norm
+                self.wrench[:] = (magnitude * tx / norm, magnitude * ty / norm, 0.0, 0.0, 0.0, 0.0)
+            else:
+                self.wrench[:] = 0.0
         else:
-            self.wrench[2] = magnitude
+            self.wrench[:] = (0.0, 0.0, magnitude, 0.0, 0.0, 0.0)
         return self.wrench

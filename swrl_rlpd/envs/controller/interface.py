@@ -3,8 +3,9 @@ public API with its input checks, written once over a `core` object that does th
 
 A core (the pybind11 `HybridCore` or `numpy_twin.NumpyCore`) has the methods set_object_frame,
 set_selection, set_gains, set_nullspace, set_singularity, set_gripper, set_target, reset_reference,
-step -> (status, ticks), compute_torque, torque, manipulability, joint_limit_margins, tcp_pose; it
-trusts its inputs, so every check happens here before anything changes.
+step -> (status, ticks), compute_torque, torque, manipulability, joint_limit_margins, tcp_pose, read_state,
+set_contact_classes, contact_report; it trusts its inputs, so every check happens here before anything
+changes (read_state and set_target, which run every policy step, check in C++ instead).
 """
 
 from __future__ import annotations
