@@ -114,8 +114,8 @@ def test_paper_evaluation_sets(tmp_path):
     assert {c["drawer"] for c in evaluation_cases("drawer")} == {1, 2, 3, 4}
     door = [c["frictionloss"] for c in evaluation_cases("door")]
     assert len(set(door)) == 10 and door == sorted(door)
-    valves = evaluation_cases("handwheel", seed=1)
-    assert valves == evaluation_cases("handwheel", seed=1) != evaluation_cases("handwheel", seed=2)
+    valves = evaluation_cases("handwheel", 5, seed=1)
+    assert valves == evaluation_cases("handwheel", 5, seed=1) != evaluation_cases("handwheel", 5, seed=2)
     assert len(evaluation_cases("lever", spec=7)) == 7
     path = tmp_path / "cases.json"
     save_cases(path, "handwheel", valves)

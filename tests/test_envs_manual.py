@@ -1,12 +1,18 @@
 """The envs are tuned so the paper's Manual rule works: force up below the velocity band, down above
-it, the large decrease near joint limits, S_R held. A tiny inline version of the rule checks it."""
+it, the large decrease near joint limits, S_R held. A tiny inline version of the rule checks it; the
+evaluation-case tests use the Manual controller itself (collect/manual.py)."""
 
 import math
 
 import numpy as np
+import pytest
 
 from swrl_rlpd.bench.env import run as bench_run
+from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
+from swrl_rlpd.envs.cases import evaluation_cases, is_feasible, sample_case
+
+EARLY_STEPS = 10  # policy steps (0.1 s) in which no evaluation case may end
 
 
 def manual_episode(env, **reset_kwargs):
@@ -32,6 +38,28 @@ def test_manual_rule_turns_the_handwheel_past_120_degrees_on_average():
 def test_manual_rule_opens_the_default_drawer_past_20_cm():
     env = ArticulatedEnv("drawer", config=EnvConfig(randomise=False))
     assert manual_episode(env, seed=0)["joint_pos"] > 0.2
+
+
+@pytest.mark.parametrize("name", ["handwheel", "lever", "door", "drawer"])
+def test_evaluation_cases_survive_their_first_steps_under_the_manual_controller(name):
+    env = ArticulatedEnv(name)
+    policy = ManualPolicy(env)
+    for case in evaluation_cases(name, 6, seed=0):
+        obs, _ = env.reset(options={"case": case})
+        for _ in range(EARLY_STEPS):
+            obs, _, terminated, _, info = env.step(policy.act(obs))
+            assert not terminated, f"{name} case {case} ended with {info['termination']!r}"
+
+
+def test_evaluation_cases_are_the_feasible_draws_in_order():
+    # the first handwheel draw of seed 0 starts beyond the joint limits (it ended every method's
+    # episode on its first step): the set skips it and keeps the feasible draws in draw order
+    env = ArticulatedEnv("handwheel")
+    rng = np.random.default_rng(0)
+    draws = [sample_case(env.decl, rng) for _ in range(12)]
+    assert not is_feasible(env, draws[0])
+    feasible = [case for case in draws if is_feasible(env, case)]
+    assert evaluation_cases("handwheel", 6, seed=0) == feasible[:6]
 
 
 def test_manual_rule_reaches_the_velocity_band():

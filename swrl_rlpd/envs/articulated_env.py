@@ -21,7 +21,7 @@ import numpy as np
 from swrl_rlpd.envs import observation as obs_layout
 from swrl_rlpd.envs.cases import default_case, make_case, sample_case
 from swrl_rlpd.envs.controller.interface import STATE_SIZE, SimulationDiverged
-from swrl_rlpd.envs.grasp import choose_grasp, solve_ik
+from swrl_rlpd.envs.grasp import choose_grasp, solve_ik, usable_start
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
 from swrl_rlpd.envs.rewards import (
@@ -164,8 +164,10 @@ class ArticulatedEnv(gym.Env):
         self._build(case)
         self._grasp(case)
         self._start_articulation()
-        start_q = np.abs(self._obs[-1, obs_layout.Q_NORM]).max()
-        return self.n_finger_contacts >= self.config.min_finger_contacts and start_q < self.near_limit_threshold
+        return usable_start(
+            self.n_finger_contacts, self._obs[-1, obs_layout.Q_NORM], self.config.min_finger_contacts,
+            self.near_limit_threshold,
+        )
 
     def _build(self, case: dict) -> None:
         scene = build_scene(self.decl, case)

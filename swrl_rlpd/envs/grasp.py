@@ -3,7 +3,9 @@ that puts the arm at the pre-grasp pose, so the controller only has to move in a
 
 The Franka Hand is symmetric under a half turn about its approach axis, so every handle has two
 grasps (finger y along +c or -c). Reset keeps the one whose IK along the first part of the task
-(`ObjectDecl.path_probe`) stays furthest from the arm's joint limits.
+(`ObjectDecl.path_probe`) stays furthest from the arm's joint limits. `usable_start` is the test a
+start must pass (the env redraws random cases that fail it; the evaluation sets keep only cases that
+pass it).
 """
 
 from __future__ import annotations
@@ -99,3 +101,10 @@ def choose_grasp(model, data, robot: RobotIndices, frame_pos, frame_rot, joint_t
         if best is None or score > best[0]:
             best = (score, rot, q_grasp)
     return best[1], best[2]
+
+
+def usable_start(n_finger_contacts: int, q_norm, min_finger_contacts: int, near_limit_threshold: float) -> bool:
+    """Whether the articulation can start from this grasp: the fingers hold the handle (at least
+    `min_finger_contacts` finger-object contacts) and every normalised arm joint position is below
+    `near_limit_threshold` (a start beyond it ends on a joint limit before the object moves)."""
+    return n_finger_contacts >= min_finger_contacts and float(np.abs(q_norm).max()) < near_limit_threshold
