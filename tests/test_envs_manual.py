@@ -1,6 +1,6 @@
 """The envs are tuned so the paper's Manual rule works: force up below the velocity band, down above
 it, the large decrease near joint limits, S_R held. A tiny inline version of the rule checks it; the
-evaluation-case tests use the Manual controller itself (collect/manual.py)."""
+evaluation-case and end-stop tests use the Manual controller itself (collect/manual.py)."""
 
 import math
 
@@ -35,9 +35,18 @@ def test_manual_rule_turns_the_handwheel_past_120_degrees_on_average():
     assert np.mean(angles) > math.radians(120)
 
 
-def test_manual_rule_opens_the_default_drawer_past_20_cm():
+def test_manual_controller_opens_the_default_drawer_to_its_end_stop_as_a_success():
     env = ArticulatedEnv("drawer", config=EnvConfig(randomise=False))
-    assert manual_episode(env, seed=0)["joint_pos"] > 0.2
+    policy = ManualPolicy(env)
+    obs, info = env.reset(seed=0)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+    assert terminated and not truncated
+    assert info["termination"] == "object_limit" and info["success"]
+    assert abs(info["joint_pos"] - 0.5) < 0.02  # the slide's upper limit
+    assert info["reward_sk"] != env.config.terminal_reward and info["reward_sr"] != env.config.terminal_reward
+    assert reward == info["reward_sk"] + info["reward_sr"] > 0
 
 
 @pytest.mark.parametrize("name", ["handwheel", "lever", "door", "drawer"])

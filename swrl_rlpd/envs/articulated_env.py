@@ -69,6 +69,8 @@ class EnvConfig:
     near_limit_threshold: float = 0.92  # normalised |q| where the Manual rule backs off
     min_finger_contacts: int = 3  # fewer finger-object contacts than this = not grasped
     grasp_lost_steps: int = 5  # policy steps without a grasp before "grasp_lost"
+    # rad or m below the object joint's upper (opening) limit that counts as the task done
+    object_limit_tolerance: float = 0.01
     time_limit: float | None = None  # seconds of articulation; None: the object's default
     # reset
     randomise: bool = True  # draw a case per episode; False: the object's default case
@@ -178,6 +180,10 @@ class ArticulatedEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
         self.frame_pos = self.data.xpos[scene.frame_body].copy()
         self.frame_rot = self.data.xmat[scene.frame_body].reshape(3, 3).copy()
+        # the object's own end stop in the opening direction (+); an unlimited joint has none
+        joint = self.model.dof_jntid[scene.joint_dof]
+        limited = bool(self.model.jnt_limited[joint])
+        self._object_stop = float(self.model.jnt_range[joint, 1]) - self.config.object_limit_tolerance if limited else math.inf
 
     def _grasp(self, case: dict) -> None:
         m, d, cfg = self.model, self.data, self.config
@@ -274,13 +280,15 @@ class ArticulatedEnv(gym.Env):
                 termination = "grasp_lost"
             if termination:
                 reward_sk = reward_sr = cfg.terminal_reward
+            elif self._qpos.item(self.scene.joint_qpos) >= self._object_stop:
+                termination = "object_limit"  # opened all the way: a success, a true terminal state
         self._prev_redundant = redundant
         terminated = bool(termination)
         truncated = not terminated and self._steps >= self.max_steps
         if truncated:
             termination = "time_limit"
         self._done = terminated or truncated
-        info = self._info(reward_sk, reward_sr, termination, truncated)
+        info = self._info(reward_sk, reward_sr, termination, truncated or termination == "object_limit")
         return self._obs.copy(), reward_sk + reward_sr, terminated, truncated, info
 
     def _check_action(self, action) -> tuple[int, list[float]]:
@@ -330,7 +338,7 @@ class ArticulatedEnv(gym.Env):
         np.maximum(scaled, _FRAME_LOW, out=scaled)
         return scaled
 
-    def _info(self, reward_sk: float, reward_sr: float, termination: str, truncated: bool) -> dict:
+    def _info(self, reward_sk: float, reward_sr: float, termination: str, success: bool) -> dict:
         d = self.data
         return {
             "reward_sk": float(reward_sk),
@@ -343,7 +351,7 @@ class ArticulatedEnv(gym.Env):
             "manipulability": self.controller.manipulability,
             "force": float(self.force),
             "termination": termination,
-            "success": bool(truncated),
+            "success": bool(success),
             "case": dict(self.case),
         }
 
