@@ -1,6 +1,6 @@
-"""The per-step readouts added for the env: read_state (arm q, torque, TCP pose in {O} into one
-buffer) and the contact report over given geom-pair classes, the same in C++ and the numpy twin, and
-equal to what they summarise; bad buffers and classes are refused."""
+"""The per-step calls added for the env: step_to (set_target + step in one), read_state (arm q,
+torque, TCP pose in {O} into one buffer) and the contact report over given geom-pair classes, the same in C++
+and the numpy twin, and equal to what they stand for; bad input is refused."""
 
 import mujoco
 import numpy as np
@@ -10,6 +10,7 @@ from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
 from swrl_rlpd.envs.controller import HybridController, NumpyHybridController
 from swrl_rlpd.envs.controller.interface import STATE_SIZE
 from swrl_rlpd.envs.rewards import collision_penalty, contact_classes
+from swrl_rlpd.envs.robot import load_robot_spec
 
 
 @pytest.fixture(scope="module")
@@ -92,3 +93,32 @@ def test_bad_buffers_and_classes_are_refused(pushed_drawer, cls):
     for bad in (np.zeros((n, n - 1), int), np.full((n, n), 3), np.zeros((n, n))):
         with pytest.raises(ValueError, match="classes must"):
             ctrl.set_contact_classes(bad)
+
+
+@pytest.mark.parametrize("cls", [HybridController, NumpyHybridController])
+def test_step_to_equals_set_target_then_step(cls):
+    model = load_robot_spec().compile()
+    runs = []
+    for packed in (False, True):
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+        mujoco.mj_forward(model, data)
+        ctrl = cls(model, data)
+        pos, quat, vel, force = [0.5, 0.05, 0.45], [0.0, 1.0, 0.0, 0.0], [0.01] * 6, [0.0, 0.0, 1.0, 0, 0, 0]
+        for _ in range(3):
+            if packed:
+                ctrl.step_to(np.concatenate([pos, quat, vel, force]), 10)
+            else:
+                ctrl.set_target(pos, quat, vel, force, 10)
+                ctrl.step(10)
+        runs.append((data.qpos.copy(), data.qvel.copy(), ctrl.torque))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
+    with pytest.raises(ValueError, match="target"):
+        ctrl.step_to(np.zeros(18), 10)
+    with pytest.raises(ValueError, match="quat"):
+        ctrl.step_to(np.concatenate([pos, [0.0, 2.0, 0.0, 0.0], vel, force]), 10)
+    with pytest.raises(ValueError, match="target"):
+        ctrl.step_to(np.concatenate([pos, quat, vel, [np.nan] * 6]), 10)
+    with pytest.raises(ValueError, match="n_ticks"):
+        ctrl.step_to(np.concatenate([pos, quat, vel, force]), 0)

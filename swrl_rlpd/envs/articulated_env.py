@@ -243,14 +243,13 @@ class ArticulatedEnv(gym.Env):
         q = self._qpos.item(self.scene.joint_qpos)
         qdot = self._qvel.item(self.scene.joint_dof)
         # aim at where the handle will be at the end of this step
-        pos, quat, vel = planner.reference(q + qdot * self.dt, qdot)
+        planner.reference(q + qdot * self.dt, qdot)
         # the state has not changed since the last read, so its TCP position is the current one
-        wrench = planner.force(self._tcp, self.force)
+        planner.force(self._tcp, self.force)
         self._steps += 1
         termination = ""
         try:
-            ctrl.set_target(pos, quat, vel, wrench, cfg.policy_ticks)
-            ctrl.step(cfg.policy_ticks)
+            ctrl.step_to(planner.target, cfg.policy_ticks)  # = set_target(pos, quat, vel, wrench) + step
         except SimulationDiverged:
             termination = "diverged"
         if termination:
@@ -339,12 +338,11 @@ class ArticulatedEnv(gym.Env):
         return scaled
 
     def _info(self, reward_sk: float, reward_sr: float, termination: str, success: bool) -> dict:
-        d = self.data
         return {
             "reward_sk": float(reward_sk),
             "reward_sr": float(reward_sr),
-            "joint_pos": float(d.qpos[self.scene.joint_qpos]),
-            "joint_vel": float(d.qvel[self.scene.joint_dof]),
+            "joint_pos": self._qpos.item(self.scene.joint_qpos),
+            "joint_vel": self._qvel.item(self.scene.joint_dof),
             "joint_vel_estimate": float(self._vel_estimate),
             "grasped": self.n_finger_contacts >= self.config.min_finger_contacts,
             "n_finger_contacts": int(self.n_finger_contacts),

@@ -15,6 +15,7 @@ import math
 import mujoco
 import numpy as np
 
+from swrl_rlpd.envs.controller.interface import TARGET_SIZE
 from swrl_rlpd.envs.subspaces import ROTATION, Subspaces
 
 
@@ -64,11 +65,11 @@ class GeometricPlanner:
         self._q_tmp = self.grasp_quat.copy()  # the grasp turned by the S_R rotation ...
         self._q_tmp_rotvec = [0.0] * 3  # ... of this rotation vector
         self._axis_buf = np.zeros(3)
-        # pos and twist in one buffer, so one assignment writes both
-        self._pos_vel = np.zeros(9)
-        self.pos, self.vel = self._pos_vel[:3], self._pos_vel[3:]
-        self.quat = np.zeros(4)
-        self.wrench = np.zeros(6)
+        # the outputs are views of one array in the controller's step_to layout
+        self.target = np.zeros(TARGET_SIZE)
+        self.pos, self.quat, self.vel, self.wrench = (
+            self.target[0:3], self.target[3:7], self.target[7:13], self.target[13:19],
+        )
 
     def integrate(self, accel) -> None:
         """Advance the S_R offsets by one policy step under accelerations `accel` in [-1, 1]."""
@@ -106,11 +107,9 @@ class GeometricPlanner:
             px, py = c * lx - s * ly, s * lx + c * ly
             self._q_joint[0], self._q_joint[3] = math.cos(q / 2), math.sin(q / 2)
             mujoco.mju_mulQuat(self.quat, self._q_joint, self._q_tmp)
+            self.pos[:] = (px, py, lz)
             # d/dt of Rz(q) p is qdot z x p; the offset rates turn with the handle
-            self._pos_vel[:] = (
-                px,
-                py,
-                lz,
+            self.vel[:] = (
                 -qdot * py + c * trans_rate[0] - s * trans_rate[1],
                 qdot * px + s * trans_rate[0] + c * trans_rate[1],
                 trans_rate[2],
@@ -120,10 +119,8 @@ class GeometricPlanner:
             )
         else:
             self.quat[:] = self._q_tmp
-            self._pos_vel[:] = (
-                lx, ly, lz + q,
-                trans_rate[0], trans_rate[1], trans_rate[2] + qdot, rot_rate[0], rot_rate[1], rot_rate[2],
-            )
+            self.pos[:] = (lx, ly, lz + q)
+            self.vel[:] = (trans_rate[0], trans_rate[1], trans_rate[2] + qdot, rot_rate[0], rot_rate[1], rot_rate[2])
         return self.pos, self.quat, self.vel
 
     def force(self, tcp_pos: np.ndarray, magnitude: float) -> np.ndarray:

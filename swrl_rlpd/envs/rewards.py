@@ -14,6 +14,8 @@ object cannot move further, so there is nothing to bootstrap) with the ordinary 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from swrl_rlpd.envs.controller.interface import CONTACT_COUNTED, CONTACT_FORCES, CONTACT_IGNORED
@@ -47,5 +49,10 @@ def collision_penalty(forces: list[float]) -> float:
 def joint_limit_reached(q_norm: list[float], threshold: float) -> bool:
     """Any normalised joint position beyond the threshold. q_norm holds the observation's float32
     values, so the threshold is compared as float32 too (as numpy compares a float32 array)."""
-    limit = float(np.float32(threshold))
-    return max(abs(q) for q in q_norm) > limit
+    limit = _as_float32(threshold)
+    return max(q_norm) > limit or min(q_norm) < -limit  # max |q| > limit, without a generator
+
+
+@functools.lru_cache(maxsize=8)
+def _as_float32(value: float) -> float:
+    return float(np.float32(value))

@@ -9,7 +9,13 @@ from __future__ import annotations
 import mujoco  # noqa: F401  (loads libmujoco for the extension)
 
 from swrl_rlpd.envs.controller import _hybrid_controller
-from swrl_rlpd.envs.controller.interface import ControllerBase, ControllerConfig, SimulationDiverged, check_ticks
+from swrl_rlpd.envs.controller.interface import (
+    STATUS_OK,
+    ControllerBase,
+    ControllerConfig,
+    SimulationDiverged,
+    check_ticks,
+)
 from swrl_rlpd.envs.controller.numpy_twin import NumpyHybridController
 
 __all__ = ["HybridController", "NumpyHybridController", "ControllerConfig", "SimulationDiverged"]
@@ -25,6 +31,12 @@ class HybridController(ControllerBase):
         # The hot path (100 Hz per env): the C++ core checks the arrays itself, with the same
         # ValueErrors as ControllerBase.set_target, at a fraction of the cost.
         self._core.set_target(pos, quat, vel, force, check_ticks("n_ticks", n_ticks))
+
+    def step_to(self, target, n_ticks: int) -> None:
+        # one crossing per policy step; the core checks the packed target as set_target does
+        status, done = self._core.step_to(target, check_ticks("n_ticks", n_ticks))
+        if status != STATUS_OK:
+            self._diverged(status, done, n_ticks)
 
     def read_state(self, out) -> None:
         self._core.read_state(out)  # also per step: the C++ core checks the buffer itself

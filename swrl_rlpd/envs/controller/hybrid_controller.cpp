@@ -26,6 +26,7 @@ namespace {
 
 constexpr int kArm = 7;
 constexpr int kStateSize = 2 * kArm + 3 + 9;  // ReadState: q, torque, TCP pos, TCP rot
+constexpr int kTargetSize = 3 + 4 + 6 + 6;    // StepTo: pos, quat, vel, force
 using Arm = std::array<double, kArm>;
 using ArmIdx = std::array<int, kArm>;
 using Vec6 = std::array<double, 6>;
@@ -166,21 +167,18 @@ class HybridCore {
     CheckVector("quat", quat, 4);
     CheckVector("vel", vel, 6);
     CheckVector("force", force, 6);
-    const double* q = quat.data();
-    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (std::fabs(norm - 1.0) > 1e-6)
-      throw py::value_error("quat must be a unit quaternion (w, x, y, z), got norm " +
-                            std::to_string(norm));
-    start_ = current_;
-    for (int i = 0; i < 3; ++i) target_.pos[i] = pos.data()[i];
-    for (int i = 0; i < 4; ++i) target_.quat[i] = q[i] / norm;
-    for (int i = 0; i < 6; ++i) {
-      target_.vel[i] = vel.data()[i];
-      target_.force[i] = force.data()[i];
-    }
-    n_ticks_ = n_ticks;
-    tick_ = 0;
-    reached_ = false;
+    const double norm = CheckUnitQuat("quat", quat.data());
+    Retarget(pos.data(), quat.data(), norm, vel.data(), force.data(), n_ticks);
+  }
+
+  // SetTarget from one packed array (pos 3, quat 4, vel 6, force 6), then Step: the per-step call
+  // of the env, one crossing from Python instead of two and one array instead of four.
+  std::pair<int, int> StepTo(const Array& target, int n_ticks) {
+    CheckVector("target", target, kTargetSize);
+    const double* t = target.data();
+    const double norm = CheckUnitQuat("target[3:7] (quat)", t + 3);
+    Retarget(t, t + 3, norm, t + 7, t + 13, n_ticks);
+    return Step(n_ticks);
   }
 
   // Reference := the current TCP pose in {O}, zero twist and wrench.
@@ -303,6 +301,28 @@ class HybridCore {
     py::array_t<double> out(N);
     for (size_t i = 0; i < N; ++i) out.mutable_data()[i] = a[i];
     return out;
+  }
+
+  static double CheckUnitQuat(const char* name, const double* q) {
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (std::fabs(norm - 1.0) > 1e-6)
+      throw py::value_error(std::string(name) + " must be a unit quaternion (w, x, y, z), got norm " +
+                            std::to_string(norm));
+    return norm;
+  }
+
+  void Retarget(const double* pos, const double* quat, double norm, const double* vel,
+                const double* force, int n_ticks) {
+    start_ = current_;
+    for (int i = 0; i < 3; ++i) target_.pos[i] = pos[i];
+    for (int i = 0; i < 4; ++i) target_.quat[i] = quat[i] / norm;
+    for (int i = 0; i < 6; ++i) {
+      target_.vel[i] = vel[i];
+      target_.force[i] = force[i];
+    }
+    n_ticks_ = n_ticks;
+    tick_ = 0;
+    reached_ = false;
   }
 
   // Same wording as interface.py's checks, e.g. "pos must have shape (3,), got shape (2,)".
@@ -494,6 +514,7 @@ PYBIND11_MODULE(_hybrid_controller, mod) {
       .def("set_target", &HybridCore::SetTarget)
       .def("reset_reference", &HybridCore::ResetReference)
       .def("step", &HybridCore::Step)
+      .def("step_to", &HybridCore::StepTo)
       .def("compute_torque", &HybridCore::ComputeTorque)
       .def("torque", &HybridCore::Torque)
       .def("manipulability", &HybridCore::Manipulability)

@@ -4,8 +4,9 @@ public API with its input checks, written once over a `core` object that does th
 A core (the pybind11 `HybridCore` or `numpy_twin.NumpyCore`) has the methods set_object_frame,
 set_selection, set_gains, set_nullspace, set_singularity, set_gripper, set_target, reset_reference,
 step -> (status, ticks), compute_torque, torque, manipulability, joint_limit_margins, tcp_pose, read_state,
-set_contact_classes, contact_report; it trusts its inputs, so every check happens here before anything
-changes (read_state and set_target, which run every policy step, check in C++ instead).
+set_contact_classes, contact_report (and the C++ one step_to); it trusts its inputs, so every check happens
+here before anything changes (set_target, step_to and read_state, which run every policy step, check in C++
+instead).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, RobotIndices
 
 STATUS_OK, STATUS_BAD_STATE, STATUS_WARNING, STATUS_BAD_TORQUE = 0, 1, 2, 3
+TARGET_SIZE = 19  # step_to's packed target: pos (3), quat (4, w x y z), vel (6), force (6) in {O}
 STATE_SIZE = 26  # read_state: arm q (7), last torque (7), TCP position (3), row-major TCP rotation (9) in {O}
 CONTACT_IGNORED, CONTACT_COUNTED, CONTACT_FORCES = 0, 1, 2  # set_contact_classes: what each geom pair reports
 _STATUS_TEXT = {
@@ -196,10 +198,20 @@ class ControllerBase:
     def step(self, n_ticks: int = 10) -> None:
         status, done = self._core.step(check_ticks("n_ticks", n_ticks))
         if status != STATUS_OK:
-            raise SimulationDiverged(
-                f"simulation diverged at tick {done + 1} of {n_ticks} (t = {self.data.time:.3f} s): "
-                f"{_STATUS_TEXT[status]}; arm torques set to zero, reset the episode"
-            )
+            self._diverged(status, done, n_ticks)
+
+    def step_to(self, target, n_ticks: int) -> None:
+        """set_target(pos, quat, vel, force, n_ticks) from one packed array `target` (TARGET_SIZE:
+        pos 3, quat 4, vel 6, force 6), then step(n_ticks): the per-step call of the env."""
+        target = _vector("target", target, TARGET_SIZE)
+        self.set_target(target[0:3], target[3:7], target[7:13], target[13:19], n_ticks)
+        self.step(n_ticks)
+
+    def _diverged(self, status: int, done: int, n_ticks: int):
+        raise SimulationDiverged(
+            f"simulation diverged at tick {done + 1} of {n_ticks} (t = {self.data.time:.3f} s): "
+            f"{_STATUS_TEXT[status]}; arm torques set to zero, reset the episode"
+        )
 
     def compute_torque(self) -> np.ndarray:
         return np.asarray(self._core.compute_torque())
