@@ -47,17 +47,26 @@ Quat QuatMul(const Quat& a, const Quat& b) {
 Quat QuatConj(const Quat& q) { return {q[0], -q[1], -q[2], -q[3]}; }
 
 // Shortest-path slerp as q0 * exp(t * log(q0^-1 q1)); the numpy twin uses the same formula.
-Quat Slerp(const Quat& q0, const Quat& q1, double t) {
-  Quat dq = QuatMul(QuatConj(q0), q1);
-  if (dq[0] < 0) {
-    for (double& v : dq) v = -v;
+// The relative rotation is set up once per target (Set) and evaluated at each tick's t (At).
+struct Slerp {
+  void Set(const Quat& q0, const Quat& q1) {
+    start = q0;
+    dq = QuatMul(QuatConj(q0), q1);
+    if (dq[0] < 0) {
+      for (double& v : dq) v = -v;
+    }
+    s = std::sqrt(dq[1] * dq[1] + dq[2] * dq[2] + dq[3] * dq[3]);
+    angle = std::atan2(s, dq[0]);
   }
-  const double s = std::sqrt(dq[1] * dq[1] + dq[2] * dq[2] + dq[3] * dq[3]);
-  if (s < 1e-12) return q0;
-  const double half = t * std::atan2(s, dq[0]);
-  const double k = std::sin(half) / s;
-  return QuatMul(q0, {std::cos(half), dq[1] * k, dq[2] * k, dq[3] * k});
-}
+  Quat At(double t) const {
+    if (s < 1e-12) return start;
+    const double half = t * angle;
+    const double k = std::sin(half) / s;
+    return QuatMul(start, {std::cos(half), dq[1] * k, dq[2] * k, dq[3] * k});
+  }
+  Quat start = {1, 0, 0, 0}, dq = {1, 0, 0, 0};
+  double s = 0, angle = 0;
+};
 
 // Rotation vector of q (angle * axis), with q and -q giving the same (shortest) rotation.
 void QuatLog(const Quat& q_in, double out[3]) {
@@ -190,6 +199,7 @@ class HybridCore {
     for (int i = 0; i < 3; ++i) ref.pos[i] = p[i];
     mju_mat2Quat(ref.quat.data(), r);
     start_ = target_ = current_ = ref;
+    slerp_.Set(start_.quat, target_.quat);
     n_ticks_ = 1;
     tick_ = 1;
     reached_ = true;
@@ -320,6 +330,7 @@ class HybridCore {
       target_.vel[i] = vel[i];
       target_.force[i] = force[i];
     }
+    slerp_.Set(start_.quat, target_.quat);
     n_ticks_ = n_ticks;
     tick_ = 0;
     reached_ = false;
@@ -368,7 +379,7 @@ class HybridCore {
     reached_ = tick_ == n_ticks_;
     const double a = static_cast<double>(tick_) / n_ticks_;
     for (int i = 0; i < 3; ++i) current_.pos[i] = start_.pos[i] + a * (target_.pos[i] - start_.pos[i]);
-    current_.quat = Slerp(start_.quat, target_.quat, a);
+    current_.quat = slerp_.At(a);
     for (int i = 0; i < 6; ++i) {
       current_.vel[i] = start_.vel[i] + a * (target_.vel[i] - start_.vel[i]);
       current_.force[i] = start_.force[i] + a * (target_.force[i] - start_.force[i]);
@@ -487,6 +498,7 @@ class HybridCore {
   double w_threshold_ = 0, max_damping_ = 0;
   double gripper_ = 0.04;
   Reference start_, target_, current_;
+  Slerp slerp_;  // start_.quat -> target_.quat
   int n_ticks_ = 1, tick_ = 1;
   bool reached_ = false;  // current_ equals target_ (set once the last tick interpolated)
   Arm tau_;
