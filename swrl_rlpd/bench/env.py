@@ -4,12 +4,13 @@ Method, per object (its default case, so every round compiles the same scene):
 - Rounds: each resets the env (off the clock) and runs up to `steps` policy steps of one
   articulating episode. Actions come from a velocity-band rule (force up below the band, down above
   it, S_R held), chosen off the clock, so the object moves as in a real episode.
-- Side by side, step by step: before each env step the full integration state (qpos, qvel, ctrl,
-  warm start, ...) is saved; right after the timed `env.step`, a second MjData of the same model is
-  set to that state and advanced by the policy step's ticks with plain `mj_step` (the torques held
-  at their last value, no controller, no Python in between), also timed. So the bound steps the same
-  scene from the same states, interleaved with the env at a fine grain, and both see the same
-  machine load.
+- Side by side, same states: before each env step the full integration state (qpos, qvel, ctrl,
+  warm start, ...) is saved; right after the episode, a second MjData of the same model is set to
+  each saved state in turn and advanced by the policy step's ticks with plain `mj_step` (the
+  torques held at their last value, no controller, no Python in between). Env and physics thus
+  alternate round by round on the same scene and states. (Alternating them step by step instead
+  was tried: each evicts the other's data from the caches, which slows the physics by 1-2 % and so
+  flatters the env; here the bound runs with warm caches, as physics alone would.)
 - Clock: CPU time of the measuring thread (`time.thread_time`), which leaves out time spent waiting
   for a core on a busy machine; both sides pay the same timer calls.
 - Figures: each object reports its median round (by ratio), so one disturbed round cannot move
@@ -33,30 +34,31 @@ TARGET_RATIO = 0.8
 
 
 def _round(env: ArticulatedEnv, steps: int) -> tuple[int, float, float]:
-    """(policy steps, env seconds, physics seconds) of one episode, measured step by step."""
+    """(policy steps, env seconds, physics seconds) of one episode and its physics replay."""
     _, info = env.reset(seed=0)  # compiles this round's model; the replay data must belong to it
     model, data, ticks = env.model, env.data, env.config.policy_ticks
-    replay = mujoco.MjData(model)
-    state = np.zeros(mujoco.mj_stateSize(model, _STATE))
+    states = np.zeros((steps, mujoco.mj_stateSize(model, _STATE)))
     lo, hi = env.velocity_band
     hold = np.zeros(env.n_redundant, dtype=np.float32)
     clock = time.thread_time
-    env_time = physics_time = 0.0
-    n = 0
+    env_time, n = 0.0, 0
     while n < steps:
-        mujoco.mj_getState(model, data, state, _STATE)
+        mujoco.mj_getState(model, data, states[n], _STATE)
         velocity = info["joint_vel_estimate"]
         action = {"force": 0 if velocity < lo else (2 if velocity > hi else 1), "redundant": hold}
         start = clock()
         _, _, terminated, truncated, info = env.step(action)
         env_time += clock() - start
+        n += 1
+        if terminated or truncated:
+            break
+    replay = mujoco.MjData(model)
+    physics_time = 0.0
+    for state in states[:n]:
         mujoco.mj_setState(model, replay, state, _STATE)
         start = clock()
         mujoco.mj_step(model, replay, nstep=ticks)
         physics_time += clock() - start
-        n += 1
-        if terminated or truncated:
-            break
     return n, env_time, physics_time
 
 
@@ -76,7 +78,7 @@ def _measure(name: str, steps: int, rounds: int) -> dict:
 
 
 def run(quick: bool = False) -> dict:
-    steps, rounds = (100, 3) if quick else (300, 5)  # odd: the median round is one round
+    steps, rounds = (100, 3) if quick else (300, 7)  # odd: the median round is one round
     names = list(ENV_IDS.values())
     result: dict = {}
     for name in names:
