@@ -1,8 +1,6 @@
 """BC: held-out force accuracy on datasets whose force index is a function of the observation (a
-synthetic one and one recorded by the collector with the Manual controller on the fake env), the
-policy interface, the saved run, and refused datasets.
-
-To check a shipped dataset, point `test_bc_on_a_manual_controller_dataset` at it (one line)."""
+synthetic one, and the shipped Manual-controller dataset of the handwheel valve), the policy
+interface, the saved run (its input transform included), and refused datasets."""
 
 from __future__ import annotations
 
@@ -13,14 +11,13 @@ import numpy as np
 import pytest
 import torch
 
-import fake_articulated_env
 from learners_data import force_rule, make_dataset
-from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.cli import main as cli_main
 from swrl_rlpd.datasets import replay, schema
-from swrl_rlpd.learners.bc import BCConfig, BCPolicy, train_bc
+from swrl_rlpd.learners.bc import BCConfig, BCPolicy, split_episodes, train_bc
 
 FAST = dict(lstm_hidden=64, hidden=(64, 64), epochs=30, batch_size=128, lr=3e-3, quiet=True)
+HANDWHEEL = Path(__file__).resolve().parents[1] / "datasets" / "handwheel_manual"
 
 
 @pytest.fixture(scope="module")
@@ -59,12 +56,20 @@ def test_bc_held_out_force_accuracy(dataset, tmp_path):
     assert hits / len(range(0, len(data), 37)) > 0.9
 
 
-def test_bc_on_a_manual_controller_dataset(tmp_path):
-    root = tmp_path / "manual"  # or a shipped one: Path("datasets/handwheel_manual"), skipping the collection
-    env = f"fake_articulated_env:{fake_articulated_env.ENV_ID}"
-    collect_episodes(CollectConfig(env=env, episodes=20, out=str(root)), progress=False)
-    _, metrics = _held_out_accuracy(root, tmp_path / "run")
+def test_bc_on_the_shipped_handwheel_dataset(tmp_path):
+    """Manual labels are sharp thresholds on the newest frame (velocity band, joint near-limit) and
+    the data crowd around them; 8 training episodes, 2 held out (the default split)."""
+    config = BCConfig(dataset=(str(HANDWHEEL),), out=str(tmp_path / "run"), **{**FAST, "epochs": 60})
+    _, metrics = train_bc(config)
     assert metrics["val_force_accuracy"] > 0.9
+
+    # the saved policy, acting on raw windows, transforms them as in training: same accuracy
+    policy = BCPolicy.load(tmp_path / "run")
+    obs_space, action_space = replay.dataset_spaces(HANDWHEEL, 4)
+    _, held_out = split_episodes(replay.load_many([HANDWHEEL], obs_space, action_space), config.val_fraction, config.seed)
+    forces = [policy.act(window)["force"] for window in held_out[schema.TD_OBS].numpy()]
+    accuracy = float(np.mean(np.asarray(forces) == held_out[schema.TD_ACTION_FORCE].numpy()))
+    assert accuracy == pytest.approx(metrics["val_force_accuracy"], abs=1e-3)
 
 
 def test_bc_cli_and_refused_inputs(dataset, tmp_path):

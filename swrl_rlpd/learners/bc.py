@@ -6,6 +6,19 @@ datasets read through datasets/replay.py.
 for validation and writes `log.csv` and `loss.png` (per-epoch losses and held-out force accuracy)
 and `checkpoint/`. `BCPolicy.load(run_dir).act(obs)` returns {"force": int, "redundant": array}
 like the env policies.
+
+What makes it generalise from a few demonstrations (the Manual labels are sharp thresholds on the
+newest frame's velocity estimate and joint positions, and the data crowd around those thresholds):
+- inputs are scaled per feature by the mean and std of the training frames (kept in the checkpoint,
+  so the policy scales at act time as in training); the std is floored (`min_std`) so that
+  near-constant features (a TCP height, a fixed rotation entry) are not blown up to the scale of
+  the informative ones: the frame's features are already bounded to O(1) ranges;
+- the newest frame also goes straight to the MLP, beside the LSTM features;
+- Gaussian noise on the scaled inputs during training (`obs_noise`) blurs the small per-episode
+  details (case parameters) that a net otherwise memorises to tell its few episodes apart.
+On datasets/handwheel_manual (8 training episodes) held-out force accuracy goes from 0.67 to 0.95
+on the default split; other splits of its 10 episodes give 0.81-0.86 (two held-out episodes are
+a small, uneven sample). See tests/test_learners_bc.py.
 """
 
 from __future__ import annotations
@@ -44,11 +57,17 @@ class BCConfig:
         default=None, metadata={"help": "check the datasets against this env's spaces (default: the first dataset's)"}
     )
     n_force: int = dataclasses.field(default=4, metadata={"help": "force choices (when no --env is given)"})
-    epochs: int = 30
+    epochs: int = 60
     batch_size: int = 256
     lr: float = 1e-3
     lstm_hidden: int = 256
     hidden: tuple[int, ...] = dataclasses.field(default=(256, 256), metadata={"help": "the MLP after the LSTM"})
+    min_std: float = dataclasses.field(
+        default=0.3, metadata={"help": "floor of the per-feature std the inputs are divided by"}
+    )
+    obs_noise: float = dataclasses.field(
+        default=0.3, metadata={"help": "std of the Gaussian noise on the scaled inputs in training (0: none)"}
+    )
     redundant_weight: float = dataclasses.field(default=1.0, metadata={"help": "weight of the redundant MSE"})
     val_fraction: float = dataclasses.field(default=0.2, metadata={"help": "episodes held out for validation"})
     seed: int = 0
@@ -57,22 +76,54 @@ class BCConfig:
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
 
+class Standardize(nn.Module):
+    """x -> (x - mean) / max(std, min_std) per feature; mean and std are buffers, saved with the weights."""
+
+    def __init__(self, n_features: int):
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(n_features))
+        self.register_buffer("std", torch.ones(n_features))
+
+    @torch.no_grad()
+    def fit(self, frames: torch.Tensor, min_std: float) -> None:
+        if min_std <= 0:
+            raise ValueError(f"min_std must be > 0 (it keeps constant features finite), got {min_std}")
+        self.mean.copy_(frames.mean(0))
+        self.std.copy_(frames.std(0, correction=0).clamp_min(min_std))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
 class BCNet(nn.Module):
     def __init__(self, obs_shape: tuple[int, int], n_force: int, n_redundant: int, lstm_hidden: int, hidden: tuple[int, ...]):
         super().__init__()
+        frame = obs_shape[-1]
+        self.normalize = Standardize(frame)
         self.features = LSTMFeatures(obs_shape, lstm_hidden)
-        self.trunk = nn.Sequential(mlp(lstm_hidden, tuple(hidden[:-1]), hidden[-1]), nn.ReLU())
+        self.trunk = nn.Sequential(mlp(lstm_hidden + frame, tuple(hidden[:-1]), hidden[-1]), nn.ReLU())
         self.force_head = nn.Linear(hidden[-1], n_force)
         self.redundant_head = nn.Linear(hidden[-1], n_redundant)
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(force logits [B, K], redundant action [B, n_R] in [-1, 1])."""
-        h = self.trunk(self.features(obs))
+        """Raw observation window [B, HISTORY, F] -> (force logits [B, K], redundant action [B, n_R] in [-1, 1])."""
+        return self.heads(self.normalize(obs))
+
+    def heads(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The same from an already scaled window (training scales the dataset once)."""
+        # the labels depend on the newest frame: it reaches the MLP directly, not only through the LSTM
+        h = self.trunk(torch.cat([self.features(x), x[..., -1, :]], dim=-1))
         return self.force_head(h), torch.tanh(self.redundant_head(h))
 
 
-def _losses(net: BCNet, batch: TensorDict, redundant_weight: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    logits, redundant = net(batch[schema.TD_OBS])
+def _losses(
+    net: BCNet, batch: TensorDict, redundant_weight: float, noise: float = 0.0
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """On a batch whose observations are already scaled."""
+    x = batch[schema.TD_OBS]
+    if noise:
+        x = x + noise * torch.randn_like(x)
+    logits, redundant = net.heads(x)
     force = batch[schema.TD_ACTION_FORCE]
     ce = nn.functional.cross_entropy(logits, force)
     mse = nn.functional.mse_loss(redundant, batch[schema.TD_ACTION_REDUNDANT])
@@ -137,7 +188,13 @@ def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
     data = load_many(config.dataset, obs_space, action_space)
     train_data, val_data = split_episodes(data, config.val_fraction, config.seed)
     meta = _net_config(config, obs_space, action_space)
-    net = BCNet(tuple(obs_space.shape), meta["n_force"], meta["n_redundant"], config.lstm_hidden, config.hidden).to(device)
+    net = BCNet(tuple(obs_space.shape), meta["n_force"], meta["n_redundant"], config.lstm_hidden, config.hidden)
+    # each frame of an episode ends exactly one window: the newest frames are all the training frames
+    net.normalize.fit(train_data[schema.TD_OBS][:, -1], config.min_std)
+    net = net.to(device)
+    with torch.no_grad():
+        for part in (train_data, val_data):
+            part[schema.TD_OBS] = net.normalize(part[schema.TD_OBS].to(device)).cpu()
     optimizer = torch.optim.Adam(net.parameters(), lr=config.lr)
     # cosine decay to 0: the last epochs settle instead of jumping between solutions
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=config.epochs)
@@ -152,7 +209,7 @@ def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
             net.train()
             total = 0.0
             for idx in torch.randperm(len(train_data)).split(config.batch_size):
-                loss, _, _ = _losses(net, train_data[idx].to(device), config.redundant_weight)
+                loss, _, _ = _losses(net, train_data[idx].to(device), config.redundant_weight, config.obs_noise)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()
