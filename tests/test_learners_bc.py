@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from learners_data import force_rule, make_dataset
 from swrl_rlpd.cli import main as cli_main
