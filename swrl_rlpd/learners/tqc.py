@@ -52,6 +52,10 @@ class TQCConfig:
     discrete_entropy_scale: float = dataclasses.field(
         default=0.3, metadata={"help": "discrete target entropy as a fraction of log K"}
     )
+    actor_init_std: Optional[float] = dataclasses.field(
+        default=None,
+        metadata={"help": "continuous actor: start at mean ~0 with this std (pre-tanh); None: default init"},
+    )
     obs_key: str = schema.TD_OBS
     action_key: str = schema.TD_ACTION
     reward_key: str = schema.TD_REWARD
@@ -197,6 +201,20 @@ class DiscreteTQCLoss(_TQCBase):
         )
 
 
+def _start_near_zero(actor: TanhGaussianActor, action_dim: int, std: float) -> None:
+    """Output layer with tiny weights (as DDPG's) and a log-std bias of log(std): the first actions
+    are ~N(0, std) whatever the observation. Where action 0 is a safe default (SwRL's S_R
+    accelerations: hold the grasp pose), early exploration then stays near it instead of a uniform
+    spread over the box."""
+    if std <= 0:
+        raise ValueError(f"actor_init_std must be > 0, got {std}")
+    out = actor.net[-1]
+    with torch.no_grad():
+        out.weight.uniform_(-3e-3, 3e-3)
+        out.bias[:action_dim].zero_()
+        out.bias[action_dim:].fill_(math.log(std))
+
+
 def _flat_dim(space: gym.spaces.Box) -> int:
     return int(np.prod(space.shape))
 
@@ -244,6 +262,8 @@ class TQCAgent:
             self.high = torch.as_tensor(action_space.high, dtype=torch.float32).flatten()
             action_dim = _flat_dim(action_space)
             actor = TanhGaussianActor(features(), action_dim, tuple(config.actor_hidden), **hidden)
+            if config.actor_init_std is not None:
+                _start_near_zero(actor, action_dim, config.actor_init_std)
             critic = QuantileCritic(features(), *critic_args, action_dim=action_dim)
             target_entropy = -float(action_dim)
             loss_cls = TQCLoss
