@@ -22,7 +22,16 @@ Presets (`--preset`): `paper` = the paper's sizes (LSTM 256, actor [256, 256], c
 thread an update of both policies takes ~740 ms); `cpu` (the default) = LSTM 64, [128, 128] actor,
 3 x [128, 128] critics, batch 128, 2 updates every 3 env steps: ~49 ms per update of both policies,
 30 env steps/s, 0.93 h per 100k steps on the 2-core machine (`swrl-rlpd bench train`; simulation is
-~2.5 % of the time, so learning sets the pace). Any TQC field given as a flag overrides the preset.
+~2.5 % of the time, so learning sets the pace). The cpu preset also sets tau 0.05, initial
+temperatures 0.05 (S_K) and 0.01 (S_R) and an S_R actor that starts at mean 0, std 0.2 (why: the
+comment at PRESETS); the paper preset keeps TQC's tau 0.005 and temperature 1. Any TQC field given
+as a flag overrides the preset; `--sk-init-alpha`, `--sr-init-alpha`, `--sr-actor-init-std` set the
+per-policy ones. Measured with `swrl-rlpd demo` (15k steps, 6 handwheel cases, Manual 219.5 deg):
+SwRL 48 deg with the old settings, 77 deg with these; of the same checkpoint, the S_K policy with
+S_R held at 0 reaches 148 deg (0.4 before: it never pushed), the S_R policy with the Manual force
+164 deg. What still fails is S_R: its accelerations integrate, so any small bias of the
+deterministic policy tilts the hand into a joint limit within a few seconds unless it has learned
+to feed the tilt back, which 15k steps do not teach.
 
 Run folder: `config.json` (trainer, run and agent configs), `train_log.csv` (one row per episode:
 return_sk, return_sr, length, final object joint position, termination, losses),
@@ -74,15 +83,28 @@ PRESETS: dict[str, dict] = {
         update_every=1,
         updates_per_round=1,
     ),
+    # The cpu preset gets ~10k updates per policy in the demo's 15k steps, so it is tuned to learn
+    # within that (measured on the handwheel demo cases): tau 0.05, because at 0.005
+    # the target critic's lag (1/tau = 200 updates) times the value horizon (1/(1 - gamma) = 100
+    # steps) is longer than the whole run and Q is still ~1/5 of its level after 2.7k updates;
+    # temperatures starting at 0.05 (S_K) / 0.01 (S_R) instead of 1, because the S_K actions differ
+    # by much less than 1 in Q, so alpha = 1 keeps the policy uniform, and a uniform policy picks the
+    # -1 large decrease a quarter of the time: the force never builds up; the S_R policy starts at
+    # actions ~N(0, 0.2) before tanh (hold the grasp pose, as Manual does) instead of spread over [-1, 1],
+    # which tilts the hand into grasp loss within ~60 steps.
     "cpu": dict(
         agent=dict(
             features="lstm", lstm_hidden=64, actor_hidden=(128, 128), critic_hidden=(128, 128),
             n_critics=3, n_quantiles=25, drop_per_critic=2, batch_size=128, layer_norm=True, utd=1,
+            tau=0.05, init_alpha=0.05,
         ),
+        policies=dict(sr=dict(init_alpha=0.01, actor_init_std=0.2)),
         update_every=3,
         updates_per_round=2,
     ),
 }
+# per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
+POLICY_FIELDS = ("init_alpha", "actor_init_std")
 
 
 @dataclasses.dataclass
@@ -108,6 +130,15 @@ class SwRLConfig:
     )
     episode_time_limit: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "seconds of articulation per training episode (default: the object's)"}
+    )
+    sk_init_alpha: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "initial temperature of the S_K policy (default from the preset)"}
+    )
+    sr_init_alpha: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "initial temperature of the S_R policy (default from the preset)"}
+    )
+    sr_actor_init_std: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "S_R actor starts at mean 0 with this std (default from the preset)"}
     )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: int = 200_000
@@ -136,6 +167,17 @@ def resolve_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(name)
+
+
+def policy_overrides(run: SwRLConfig) -> dict[str, dict]:
+    """Per-policy TQC fields: the preset's, then the --sk-* / --sr-* flags given."""
+    out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
+    for name in ("sk", "sr"):
+        for field in POLICY_FIELDS:
+            value = getattr(run, f"{name}_{field}", None)
+            if value is not None:
+                out.setdefault(name, {})[field] = value
+    return out
 
 
 def agent_config_for(preset: str, **overrides) -> TQCConfig:
@@ -182,13 +224,21 @@ def _buffer_keys(name: str) -> list:
 
 
 def build_agents(
-    names: tuple[str, ...], env: gym.Env, agent_config: TQCConfig, device: torch.device
+    names: tuple[str, ...],
+    env: gym.Env,
+    agent_config: TQCConfig,
+    device: torch.device,
+    overrides: Optional[dict[str, dict]] = None,
 ) -> dict[str, TQCAgent]:
+    """One TQC agent per policy: the shared config, its keys, and its `overrides` entry."""
+    overrides = overrides or {}
     return {
         n: TQCAgent(
             env.observation_space,
             _policy_space(n, env.action_space),
-            dataclasses.replace(agent_config, action_key=KEYS[n].action, reward_key=KEYS[n].reward),
+            dataclasses.replace(
+                agent_config, action_key=KEYS[n].action, reward_key=KEYS[n].reward, **overrides.get(n, {})
+            ),
             device,
         )
         for n in names
@@ -260,7 +310,8 @@ class SwRLTrainer:
         torch.set_num_threads(run.torch_threads)
         torch.manual_seed(run.seed)
         self.names = POLICIES[trainer]
-        self.agents = build_agents(self.names, self.env, agent_config, self.device)
+        self.policy_overrides = {n: v for n, v in policy_overrides(run).items() if n in self.names}
+        self.agents = build_agents(self.names, self.env, agent_config, self.device, self.policy_overrides)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
         self.n_force = int(self.env.action_space["force"].n)
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
@@ -367,6 +418,7 @@ class SwRLTrainer:
             "policies": list(self.names),
             "run": dataclasses.asdict(self.run),
             "agent": dataclasses.asdict(self.agent_config),
+            "policy_overrides": self.policy_overrides,
             "update_every": self.update_every,
             "updates_per_round": self.updates_per_round,
             "offline_ratio": self.ratios,
@@ -520,7 +572,7 @@ def load_policy(method: str, checkpoint: str | Path, env: gym.Env) -> SwRLPolicy
     agent_config = TQCConfig(**{
         k: tuple(v) if isinstance(v, list) else v for k, v in config["agent"].items()
     })
-    agents = build_agents(have, env, agent_config, torch.device("cpu"))
+    agents = build_agents(have, env, agent_config, torch.device("cpu"), config.get("policy_overrides"))
     expected = {f"{n}.{k}": v for n, a in agents.items() for k, v in a.state_dict().items()}
     weights, _ = load_checkpoint(directory, config, expected)
     for n, a in agents.items():

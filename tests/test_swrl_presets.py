@@ -1,0 +1,71 @@
+"""The cpu preset's learning settings reach the agents: per-policy temperatures, flags over the preset,
+the S_R actor's near-zero start, and the overrides saved for loading."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from swrl_rlpd.learners.swrl import PRESETS, SwRLConfig, SwRLTrainer, agent_config_for, policy_overrides
+from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
+
+ENV = "swrl_rlpd/HandwheelValve-v0"
+TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
+
+
+def _trainer(tmp_path, trainer="swrl", **run):
+    config = SwRLConfig(env=ENV, steps=1, out=str(tmp_path / trainer), quiet=True, **run)
+    return SwRLTrainer(trainer, config, agent_config_for("cpu", **TINY))
+
+
+def test_cpu_preset_temperatures_per_policy_and_flags_win(tmp_path):
+    t = _trainer(tmp_path)
+    cpu = PRESETS["cpu"]
+    assert t.agents["sk"].config.init_alpha == cpu["agent"]["init_alpha"]
+    assert t.agents["sr"].config.init_alpha == cpu["policies"]["sr"]["init_alpha"]
+    assert t.agents["sk"].config.init_alpha != t.agents["sr"].config.init_alpha  # the check can tell them apart
+    assert float(t.agents["sr"].loss.alpha) == pytest.approx(cpu["policies"]["sr"]["init_alpha"])
+    assert t.agents["sk"].config.tau == t.agents["sr"].config.tau == cpu["agent"]["tau"]
+    # the S_R start only concerns the continuous actor; the S_K agent keeps the shared config
+    assert t.agents["sk"].config.actor_init_std is None
+    flagged = _trainer(tmp_path / "flags", sk_init_alpha=0.3, sr_init_alpha=0.2, sr_actor_init_std=0.5)
+    assert flagged.agents["sk"].config.init_alpha == 0.3
+    assert flagged.agents["sr"].config.init_alpha == 0.2
+    assert flagged.agents["sr"].config.actor_init_std == 0.5
+    # the paper preset has no per-policy values: both use the shared TQC config
+    paper = SwRLConfig(env=ENV, preset="paper")
+    assert policy_overrides(paper) == {}
+    assert policy_overrides(SwRLConfig(env=ENV, preset="paper", sr_init_alpha=0.1)) == {"sr": {"init_alpha": 0.1}}
+
+
+def test_overrides_are_saved_with_the_run_and_only_for_its_policies(tmp_path):
+    t = _trainer(tmp_path, "swrl-sk")
+    assert set(t.agents) == {"sk"} and "sr" not in t.policy_overrides
+    t = _trainer(tmp_path)
+    saved = json.loads(json.dumps(t.full_config()))
+    assert saved["policy_overrides"]["sr"] == PRESETS["cpu"]["policies"]["sr"]
+
+
+def test_actor_init_std_starts_near_zero_with_that_spread():
+    obs_space = gym.spaces.Box(-1.0, 1.0, (10, 27), dtype=np.float32)
+    act_space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    torch.manual_seed(0)
+    obs = torch.rand(2048, 10, 27) * 2 - 1
+    near = TQCAgent(obs_space, act_space, TQCConfig(features="lstm", lstm_hidden=16, actor_hidden=(32,), actor_init_std=0.2))
+    default = TQCAgent(obs_space, act_space, TQCConfig(features="lstm", lstm_hidden=16, actor_hidden=(32,)))
+    with torch.no_grad():
+        mean, log_std = near.loss.actor(obs)
+        assert mean.abs().max() < 0.05
+        assert torch.allclose(log_std.exp(), torch.full_like(log_std, 0.2), rtol=0.05)
+        actions, _ = near.loss.actor.sample(obs)
+        default_actions, _ = default.loss.actor.sample(obs)
+    # pre-tanh N(0, 0.2): |a| stays small, while the default start spreads over the box
+    assert actions.abs().mean() < 0.25 < default_actions.abs().mean()
+    assert math.isclose(float(actions.std()), 0.2, rel_tol=0.15)
+    with pytest.raises(ValueError, match="actor_init_std"):
+        TQCAgent(obs_space, act_space, TQCConfig(actor_init_std=0.0))
