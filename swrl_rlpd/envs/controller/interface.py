@@ -11,6 +11,7 @@ instead).
 
 from __future__ import annotations
 
+import abc
 import math
 from dataclasses import dataclass
 
@@ -131,7 +132,7 @@ def _selection(value) -> np.ndarray:
     return s
 
 
-class ControllerBase:
+class ControllerBase(abc.ABC):
     """The controller API (ARCHITECTURE.md "Controller"); subclasses only choose the core."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, config: ControllerConfig | None = None):
@@ -163,8 +164,9 @@ class ControllerBase:
         self._core.set_gripper(_width(config.gripper_width))
         self._core.reset_reference()
 
+    @abc.abstractmethod
     def _make_core(self, model, data, *args):
-        raise NotImplementedError
+        """The per-tick core (C++ extension or numpy twin) that the checked calls drive."""
 
     def set_object_frame(self, pos, rot) -> None:
         """{O} in world coordinates; references given afterwards are in the new frame."""
