@@ -14,6 +14,7 @@ COMMANDS = {
     "train": "swrl_rlpd.learners.cli",
     "eval": "swrl_rlpd.eval.cli",
     "report": "swrl_rlpd.eval.report_cli",
+    "compare": "swrl_rlpd.eval.compare",
     "bench": "swrl_rlpd.bench.cli",
     "demo": "swrl_rlpd.demo",
 }

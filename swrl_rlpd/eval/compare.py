@@ -1,0 +1,215 @@
+"""`swrl-rlpd compare`: the paper's Table I comparison in one command.
+
+For every object it trains each learned method (SwRL, vanilla RL, SwRL-S_R, SwRL-S_K on the env;
+BC on the shipped Manual dataset), evaluates Manual once and every method on exactly the same cases,
+and writes one report over all of them. Layout under `--out OUT`:
+
+- `OUT/<object>/<method>/`  one run folder per method: config, log, checkpoint and
+  `eval/<object>/<method>/` (Manual's results are copied in first, so RMP is computed against the
+  one Manual evaluation instead of re-running it per method);
+- `OUT/<object>/manual/eval/<object>/manual/`  the Manual evaluation;
+- `OUT/report/`  report.md and the PNGs.
+
+It can be stopped and run again with the same flags: a finished training run is kept, an unfinished
+one resumes from its last checkpoint, and an evaluation is redone only when its cases or its
+checkpoint changed. Training runs go `--jobs` at a time, each on one torch thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import multiprocessing as mp
+import shutil
+from pathlib import Path
+
+from tqdm import tqdm
+
+from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
+
+OBJECT_ENVS = {
+    "handwheel": "swrl_rlpd/HandwheelValve-v0",
+    "lever": "swrl_rlpd/LeverValve-v0",
+    "door": "swrl_rlpd/Door-v0",
+    "drawer": "swrl_rlpd/Drawer-v0",
+}
+RL_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
+LEARNED_METHODS = RL_METHODS + ("bc",)
+SHIPPED_DATASETS = Path(__file__).resolve().parents[2] / "datasets"
+SUMMARY = "train_summary.json"
+
+
+@dataclasses.dataclass
+class CompareConfig:
+    out: str = dataclasses.field(default="runs/table1", metadata={"help": "comparison folder"})
+    objects: tuple[str, ...] = dataclasses.field(
+        default=("handwheel", "lever", "door", "drawer"), metadata={"help": "objects (rows of Table I)"}
+    )
+    methods: tuple[str, ...] = dataclasses.field(
+        default=LEARNED_METHODS, metadata={"help": "learned methods (Manual is always evaluated)"}
+    )
+    steps: int = dataclasses.field(default=20_000, metadata={"help": "env steps per RL training run"})
+    preset: str = dataclasses.field(default="cpu", metadata={"help": "'cpu' or 'paper' (see train swrl)"})
+    cases: str = dataclasses.field(default="paper", metadata={"help": "'paper' or N cases per object"})
+    case_seed: int = dataclasses.field(default=0, metadata={"help": "seed of the case generator"})
+    jobs: int = dataclasses.field(default=2, metadata={"help": "training runs side by side"})
+    workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
+    seed: int = 0
+    bc_epochs: int = dataclasses.field(default=60, metadata={"help": "BC training epochs"})
+
+    def __post_init__(self):
+        unknown = [o for o in self.objects if o not in OBJECT_ENVS]
+        if unknown:
+            raise ValueError(f"unknown objects {unknown}; choose from {', '.join(OBJECT_ENVS)}")
+        unknown = [m for m in self.methods if m not in LEARNED_METHODS]
+        if unknown:
+            raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_METHODS)} (Manual always runs)")
+        if self.steps < 1 or self.jobs < 1 or self.workers < 1:
+            raise ValueError("steps, jobs and workers must be >= 1")
+
+
+def shipped_dataset(object_name: str) -> Path:
+    path = SHIPPED_DATASETS / f"{object_name}_manual"
+    if not (path / "meta" / "info.json").exists():
+        raise FileNotFoundError(f"{path} is missing: rebuild the shipped datasets with `bash datasets/regenerate.sh`")
+    return path
+
+
+# --- training ------------------------------------------------------------------------------------
+def _trained_steps(run: Path) -> int:
+    summary = run / SUMMARY
+    return int(json.loads(summary.read_text())["env_steps"]) if summary.exists() else 0
+
+
+def training_tasks(config: CompareConfig) -> list[tuple[str, str, Path]]:
+    """(method, object, run folder) of every training run that is not finished yet."""
+    out, tasks = Path(config.out), []
+    for object_name in config.objects:
+        for method in config.methods:
+            run = out / object_name / method
+            done = (run / "checkpoint").is_dir() and (
+                method == "bc" or _trained_steps(run) >= config.steps
+            )
+            if not done:
+                tasks.append((method, object_name, run))
+    return tasks
+
+
+def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, dict]:
+    config, method, object_name, run = item
+    if method == "bc":
+        from swrl_rlpd.learners.bc import BCConfig, train_bc
+
+        _, metrics = train_bc(BCConfig(
+            dataset=(str(shipped_dataset(object_name)),), out=str(run), env=OBJECT_ENVS[object_name],
+            epochs=config.bc_epochs, seed=config.seed, quiet=True,
+        ))
+        return method, object_name, metrics
+    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+
+    resume = (run / "checkpoint").is_dir()
+    train = SwRLConfig(
+        env=OBJECT_ENVS[object_name], steps=config.steps, out=str(run), preset=config.preset,
+        seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1),
+    )
+    summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
+    return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
+
+
+def train_all(config: CompareConfig) -> None:
+    tasks = training_tasks(config)
+    if not tasks:
+        return
+    items = [(config, *task) for task in tasks]
+    bar = tqdm(total=len(items), desc="compare: training", unit="run")
+    if config.jobs == 1:
+        outputs = map(_train_one, items)
+        pool = None
+    else:
+        # spawn: each run gets a fresh interpreter with its own torch thread setting
+        pool = mp.get_context("spawn").Pool(min(config.jobs, len(items)), maxtasksperchild=1)
+        outputs = pool.imap_unordered(_train_one, items)
+    try:
+        for method, object_name, metrics in outputs:
+            bar.update()
+            tqdm.write(f"[compare] trained {method} on {object_name}: {json.dumps(metrics)}")
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.close()
+            pool.join()
+
+
+# --- evaluation ----------------------------------------------------------------------------------
+def _up_to_date(folder: Path, cases: list[dict], object_name: str, checkpoint: Path | None) -> bool:
+    from swrl_rlpd.envs.cases import load_cases
+
+    results = folder / "results.json"
+    if not results.exists() or load_cases(folder / "cases.json", object_name) != cases:
+        return False
+    return checkpoint is None or results.stat().st_mtime >= _newest_mtime(checkpoint)
+
+
+def _newest_mtime(path: Path) -> float:
+    return max((p.stat().st_mtime for p in path.rglob("*") if p.is_file()), default=0.0)
+
+
+def evaluate_all(config: CompareConfig) -> list[Path]:
+    """Evaluate Manual and every method on each object's cases; returns the run folders."""
+    from swrl_rlpd.envs.cases import make_case
+    from swrl_rlpd.envs.objects import get_object
+    from swrl_rlpd.eval.cli import parse_cases
+    from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method
+
+    out, runs = Path(config.out), []
+    for object_name in config.objects:
+        env_id = OBJECT_ENVS[object_name]
+        decl = get_object(object_name)
+        cases = [make_case(decl, c) for c in parse_cases(config.cases, object_name, config.case_seed)]
+        manual_run = out / object_name / "manual"
+        manual = eval_dir(manual_run, object_name, "manual")
+        if not _up_to_date(manual, cases, object_name, None):
+            evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed)
+        runs.append(manual_run)
+        for method in config.methods:
+            run = out / object_name / method
+            checkpoint = run / "checkpoint"
+            folder = eval_dir(run, object_name, method)
+            if _up_to_date(folder, cases, object_name, checkpoint):
+                runs.append(run)
+                continue
+            # RMP against the one Manual evaluation on these cases (evaluate_method reuses it)
+            shutil.copytree(manual, eval_dir(run, object_name, "manual"), dirs_exist_ok=True)
+            tqdm.write(f"[compare] evaluating {method} on {len(cases)} {object_name} cases")
+            evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed)
+            runs.append(run)
+    return runs
+
+
+def run_compare(config: CompareConfig) -> Path:
+    from swrl_rlpd.eval.report import build_report
+
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    save_config(config, out / "compare_config.json")
+    train_all(config)
+    runs = evaluate_all(config)
+    # the Manual folders first: each method's run repeats the same Manual results, and the report
+    # takes a later folder over an earlier one
+    report = build_report(runs, out / "report")
+    print(f"[compare] report: {report}")
+    return report
+
+
+def _run(args: argparse.Namespace) -> int:
+    run_compare(dataclass_from_args(CompareConfig, args))
+    return 0
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "compare", help="Table I: train every method on every object, evaluate on the same cases, report"
+    )
+    add_dataclass_args(parser, CompareConfig)
+    parser.set_defaults(func=_run)

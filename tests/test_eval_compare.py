@@ -1,0 +1,56 @@
+"""`swrl-rlpd compare`: trains, evaluates every method on the same cases, reports, and picks up where
+it stopped instead of redoing finished work."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from swrl_rlpd.eval.compare import CompareConfig, run_compare, training_tasks
+
+
+def _mtimes(folder):
+    return {p: p.stat().st_mtime_ns for p in folder.rglob("*") if p.is_file()}
+
+
+def test_compare_trains_evaluates_reports_and_resumes(tmp_path):
+    config = CompareConfig(out=str(tmp_path / "t1"), objects=("handwheel",), methods=("swrl", "bc"),
+                           steps=30, cases="2", jobs=1, workers=1, bc_epochs=1)
+    report = run_compare(config).read_text()
+    hw = tmp_path / "t1" / "handwheel"
+    manual = json.loads((hw / "manual/eval/handwheel/manual/results.json").read_text())
+    for method in ("swrl", "bc"):
+        results = json.loads((hw / method / "eval/handwheel" / method / "results.json").read_text())
+        # every method ran on exactly Manual's cases, and its RMP is computed against them
+        assert json.loads((hw / method / "eval/handwheel" / method / "cases.json").read_text()) == json.loads(
+            (hw / "manual/eval/handwheel/manual/cases.json").read_text()
+        )
+        assert results["summary"]["n_cases"] == 2
+        assert f"eval/handwheel/{method}/results.json" in report
+    assert manual["summary"]["rmp_mean"] == 0.0
+    row = next(line for line in report.splitlines() if line.startswith("| handwheel valve |"))
+    assert "not run" in row  # vanilla, SwRL-S_R, SwRL-S_K were not asked for
+    assert row.count("**") == 2 * 3  # ours for SwRL, Manual and BC
+
+    # the same command again redoes nothing
+    assert training_tasks(config) == []
+    before = _mtimes(hw / "swrl") | _mtimes(hw / "bc")
+    run_compare(config)
+    assert _mtimes(hw / "swrl") | _mtimes(hw / "bc") == before
+
+    # a bigger budget resumes the SwRL run from its checkpoint and evaluates it again
+    longer = CompareConfig(**{**config.__dict__, "steps": 50})
+    assert [t[0] for t in training_tasks(longer)] == ["swrl"]
+    run_compare(longer)
+    assert json.loads((hw / "swrl/train_summary.json").read_text())["env_steps"] == 50
+    swrl_results = hw / "swrl/eval/handwheel/swrl/results.json"
+    assert swrl_results.stat().st_mtime_ns > before[swrl_results]
+    assert (hw / "bc/checkpoint/model.safetensors").stat().st_mtime_ns == before[hw / "bc/checkpoint/model.safetensors"]
+
+
+def test_compare_refuses_unknown_objects_and_methods():
+    with pytest.raises(ValueError, match="unknown objects"):
+        CompareConfig(objects=("valve",))
+    with pytest.raises(ValueError, match="Manual always runs"):
+        CompareConfig(methods=("manual",))
