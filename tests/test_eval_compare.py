@@ -34,14 +34,14 @@ def test_compare_trains_evaluates_reports_and_resumes(tmp_path):
     assert row.count("**") == 2 * 3  # ours for SwRL, Manual and BC
 
     # the same command again redoes nothing
-    assert training_tasks(config) == []
+    assert training_tasks(config, "handwheel") == []
     before = _mtimes(hw / "swrl") | _mtimes(hw / "bc")
     run_compare(config)
     assert _mtimes(hw / "swrl") | _mtimes(hw / "bc") == before
 
     # a bigger budget resumes the SwRL run from its checkpoint and evaluates it again
     longer = CompareConfig(**{**config.__dict__, "steps": 50})
-    assert [t[0] for t in training_tasks(longer)] == ["swrl"]
+    assert [t[0] for t in training_tasks(longer, "handwheel")] == ["swrl"]
     run_compare(longer)
     assert json.loads((hw / "swrl/train_summary.json").read_text())["env_steps"] == 50
     swrl_results = hw / "swrl/eval/handwheel/swrl/results.json"

@@ -10,7 +10,8 @@ and writes one report over all of them. Layout under `--out OUT`:
 - `OUT/<object>/manual/eval/<object>/manual/`  the Manual evaluation;
 - `OUT/report/`  report.md and the PNGs.
 
-It can be stopped and run again with the same flags: a finished training run is kept, an unfinished
+Objects go one after the other (train, evaluate, rewrite the report), so the report fills in row by
+row. It can be stopped and run again with the same flags: a finished training run is kept, an unfinished
 one resumes from its last checkpoint, and an evaluation is redone only when its cases or its
 checkpoint changed. Training runs go `--jobs` at a time, each on one torch thread.
 """
@@ -82,17 +83,14 @@ def _trained_steps(run: Path) -> int:
     return int(json.loads(summary.read_text())["env_steps"]) if summary.exists() else 0
 
 
-def training_tasks(config: CompareConfig) -> list[tuple[str, str, Path]]:
-    """(method, object, run folder) of every training run that is not finished yet."""
-    out, tasks = Path(config.out), []
-    for object_name in config.objects:
-        for method in config.methods:
-            run = out / object_name / method
-            done = (run / "checkpoint").is_dir() and (
-                method == "bc" or _trained_steps(run) >= config.steps
-            )
-            if not done:
-                tasks.append((method, object_name, run))
+def training_tasks(config: CompareConfig, object_name: str) -> list[tuple[str, str, Path]]:
+    """(method, object, run folder) of every training run on `object_name` not finished yet."""
+    tasks = []
+    for method in config.methods:
+        run = Path(config.out) / object_name / method
+        done = (run / "checkpoint").is_dir() and (method == "bc" or _trained_steps(run) >= config.steps)
+        if not done:
+            tasks.append((method, object_name, run))
     return tasks
 
 
@@ -117,12 +115,12 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
 
 
-def train_all(config: CompareConfig) -> None:
-    tasks = training_tasks(config)
+def train_object(config: CompareConfig, object_name: str) -> None:
+    tasks = training_tasks(config, object_name)
     if not tasks:
         return
     items = [(config, *task) for task in tasks]
-    bar = tqdm(total=len(items), desc="compare: training", unit="run")
+    bar = tqdm(total=len(items), desc=f"compare: training on {object_name}", unit="run")
     if config.jobs == 1:
         outputs = map(_train_one, items)
         pool = None
@@ -155,50 +153,47 @@ def _newest_mtime(path: Path) -> float:
     return max((p.stat().st_mtime for p in path.rglob("*") if p.is_file()), default=0.0)
 
 
-def evaluate_all(config: CompareConfig) -> list[Path]:
-    """Evaluate Manual and every method on each object's cases; returns the run folders."""
+def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
+    """Evaluate Manual and every method on the object's cases; returns their run folders."""
     from swrl_rlpd.envs.cases import make_case
     from swrl_rlpd.envs.objects import get_object
     from swrl_rlpd.eval.cli import parse_cases
     from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method
 
-    out, runs = Path(config.out), []
-    for object_name in config.objects:
-        env_id = OBJECT_ENVS[object_name]
-        decl = get_object(object_name)
-        cases = [make_case(decl, c) for c in parse_cases(config.cases, object_name, config.case_seed)]
-        manual_run = out / object_name / "manual"
-        manual = eval_dir(manual_run, object_name, "manual")
-        if not _up_to_date(manual, cases, object_name, None):
-            evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed)
-        runs.append(manual_run)
-        for method in config.methods:
-            run = out / object_name / method
-            checkpoint = run / "checkpoint"
-            folder = eval_dir(run, object_name, method)
-            if _up_to_date(folder, cases, object_name, checkpoint):
-                runs.append(run)
-                continue
+    env_id = OBJECT_ENVS[object_name]
+    decl = get_object(object_name)
+    cases = [make_case(decl, c) for c in parse_cases(config.cases, object_name, config.case_seed)]
+    manual_run = Path(config.out) / object_name / "manual"
+    manual = eval_dir(manual_run, object_name, "manual")
+    if not _up_to_date(manual, cases, object_name, None):
+        evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed)
+    runs = [manual_run]
+    for method in config.methods:
+        run = Path(config.out) / object_name / method
+        checkpoint = run / "checkpoint"
+        folder = eval_dir(run, object_name, method)
+        if not _up_to_date(folder, cases, object_name, checkpoint):
             # RMP against the one Manual evaluation on these cases (evaluate_method reuses it)
             shutil.copytree(manual, eval_dir(run, object_name, "manual"), dirs_exist_ok=True)
             tqdm.write(f"[compare] evaluating {method} on {len(cases)} {object_name} cases")
             evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed)
-            runs.append(run)
+        runs.append(run)
     return runs
 
 
 def run_compare(config: CompareConfig) -> Path:
+    """Object by object: train, evaluate, rewrite the report (so a long run shows results early)."""
     from swrl_rlpd.eval.report import build_report
 
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     save_config(config, out / "compare_config.json")
-    train_all(config)
-    runs = evaluate_all(config)
-    # the Manual folders first: each method's run repeats the same Manual results, and the report
-    # takes a later folder over an earlier one
-    report = build_report(runs, out / "report")
-    print(f"[compare] report: {report}")
+    runs: list[Path] = []
+    for object_name in config.objects:
+        train_object(config, object_name)
+        runs += evaluate_object(config, object_name)
+        report = build_report(runs, out / "report")
+        print(f"[compare] {object_name} done; report: {report}")
     return report
 
 
