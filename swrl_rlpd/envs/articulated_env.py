@@ -50,9 +50,13 @@ class EnvConfig:
     force_scale: float = 5.0  # newtons per unit of delta F, applied once per policy step
     initial_force: float = 0.0  # N at the start of the articulation phase
     max_force: float = 150.0  # N; about what the 70 N-per-finger grasp can hold by friction
-    # S_R action: accelerations in [-1, 1] times these scales, integrated by the planner
-    rot_accel_scale: float = 10.0  # rad/s^2 (the authors' value)
-    trans_accel_scale: float = 1.0  # m/s^2
+    # S_R action: accelerations in [-1, 1] times these scales, integrated by the planner. The
+    # authors use 10 rad/s^2; here exploration noise of std 0.2 at that scale, integrated twice,
+    # tilts the hand into grasp loss or a joint limit in 10 of 12 Manual-force episodes, and a
+    # 15k-step SwRL run turns the demo handwheel 77 deg; at 1 rad/s^2 (0.1 m/s^2, the same at a
+    # 10 cm lever arm) 9 of 12 such episodes run to the time limit and SwRL turns 137-169 deg.
+    rot_accel_scale: float = 1.0  # rad/s^2
+    trans_accel_scale: float = 0.1  # m/s^2
     max_rot_offset: float = 0.6  # rad, clamp on the accumulated S_R rotation
     max_trans_offset: float = 0.1  # m, clamp on the accumulated S_R translation
     max_rot_rate: float = 1.5  # rad/s
