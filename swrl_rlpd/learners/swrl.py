@@ -26,12 +26,12 @@ thread an update of both policies takes ~740 ms); `cpu` (the default) = LSTM 64,
 temperatures 0.05 (S_K) and 0.01 (S_R) and an S_R actor that starts at mean 0, std 0.2 (why: the
 comment at PRESETS); the paper preset keeps TQC's tau 0.005 and temperature 1. Any TQC field given
 as a flag overrides the preset; `--sk-init-alpha`, `--sr-init-alpha`, `--sr-actor-init-std` set the
-per-policy ones. Measured with `swrl-rlpd demo` (15k steps, 6 handwheel cases, Manual 219.5 deg):
-SwRL 48 deg with the old settings, 77 deg with these; of the same checkpoint, the S_K policy with
-S_R held at 0 reaches 148 deg (0.4 before: it never pushed), the S_R policy with the Manual force
-164 deg. What still fails is S_R: its accelerations integrate, so any small bias of the
-deterministic policy tilts the hand into a joint limit within a few seconds unless it has learned
-to feed the tilt back, which 15k steps do not teach.
+per-policy ones. Measured with the demo's settings (15k steps, 6 handwheel cases, Manual 219.5 deg):
+SwRL 48 deg with the old settings, 77 deg with these, 137 deg once the env's S_R acceleration scale
+went from 10 to 1 rad/s^2 (envs/articulated_env.py says why). Of that checkpoint, the S_R policy
+with the Manual force reaches 219 deg (RMP +12 %) and the S_K policy with S_R held at 0 155 deg:
+within 15k steps the S_K policy learns to turn but rarely holds the velocity band (R_SK 0-8 per
+episode against Manual's 78-556) and not the back-off near joint limits that the Manual rule has.
 
 Run folder: `config.json` (trainer, run and agent configs), `train_log.csv` (one row per episode:
 return_sk, return_sr, length, final object joint position, termination, losses),
