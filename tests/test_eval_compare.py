@@ -54,3 +54,5 @@ def test_compare_refuses_unknown_objects_and_methods():
         CompareConfig(objects=("valve",))
     with pytest.raises(ValueError, match="Manual always runs"):
         CompareConfig(methods=("manual",))
+    with pytest.raises(ValueError, match="positive number of cases"):
+        CompareConfig(cases="cases.json")

@@ -66,6 +66,8 @@ class CompareConfig:
         unknown = [m for m in self.methods if m not in LEARNED_METHODS]
         if unknown:
             raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_METHODS)} (Manual always runs)")
+        if self.cases != "paper" and not (self.cases.isdigit() and int(self.cases) > 0):
+            raise ValueError(f"--cases {self.cases!r}: use 'paper' or a positive number of cases per object")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
 
