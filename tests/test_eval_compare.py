@@ -29,6 +29,7 @@ def test_compare_trains_evaluates_reports_and_resumes(tmp_path):
         assert results["summary"]["n_cases"] == 2
         assert f"eval/handwheel/{method}/results.json" in report
     assert manual["summary"]["rmp_mean"] == 0.0
+    assert "(../handwheel/manual/eval/handwheel/manual/results.json)" in report  # Manual links to its own folder
     row = next(line for line in report.splitlines() if line.startswith("| handwheel valve |"))
     assert "not run" in row  # vanilla, SwRL-S_R, SwRL-S_K were not asked for
     assert row.count("**") == 2 * 3  # ours for SwRL, Manual and BC

@@ -169,7 +169,7 @@ def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
     manual = eval_dir(manual_run, object_name, "manual")
     if not _up_to_date(manual, cases, object_name, None):
         evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed)
-    runs = [manual_run]
+    runs = []
     for method in config.methods:
         run = Path(config.out) / object_name / method
         checkpoint = run / "checkpoint"
@@ -180,7 +180,9 @@ def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
             tqdm.write(f"[compare] evaluating {method} on {len(cases)} {object_name} cases")
             evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed)
         runs.append(run)
-    return runs
+    # last: the report takes a later folder's evaluation over an earlier one's, so Manual's row
+    # links to its own folder, not to a method's copy
+    return runs + [manual_run]
 
 
 def run_compare(config: CompareConfig) -> Path:
