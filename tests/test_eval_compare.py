@@ -50,10 +50,21 @@ def test_compare_trains_evaluates_reports_and_resumes(tmp_path):
     assert (hw / "bc/checkpoint/model.safetensors").stat().st_mtime_ns == before[hw / "bc/checkpoint/model.safetensors"]
 
 
+def test_compare_offline_ratio_mixes_the_shipped_dataset_on_the_door(tmp_path):
+    config = CompareConfig(out=str(tmp_path / "t"), objects=("door",), methods=("swrl-sk",), steps=5,
+                           cases="1", jobs=1, workers=1, offline_ratio=0.5)
+    run_compare(config)
+    saved = json.loads((tmp_path / "t/door/swrl-sk/config.json").read_text())
+    assert saved["offline_ratio"]["sk"] == 0.5
+    assert saved["datasets"] and saved["datasets"][0].endswith("door_manual")
+
+
 def test_compare_refuses_unknown_objects_and_methods():
     with pytest.raises(ValueError, match="unknown objects"):
         CompareConfig(objects=("valve",))
     with pytest.raises(ValueError, match="Manual always runs"):
         CompareConfig(methods=("manual",))
+    with pytest.raises(ValueError, match="offline-ratio"):
+        CompareConfig(offline_ratio=2.0)
     with pytest.raises(ValueError, match="positive number of cases"):
         CompareConfig(cases="cases.json")

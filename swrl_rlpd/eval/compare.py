@@ -24,6 +24,7 @@ import json
 import multiprocessing as mp
 import shutil
 from pathlib import Path
+from typing import Optional
 
 from tqdm import tqdm
 
@@ -52,6 +53,11 @@ class CompareConfig:
     )
     steps: int = dataclasses.field(default=20_000, metadata={"help": "env steps per RL training run"})
     preset: str = dataclasses.field(default="cpu", metadata={"help": "'cpu' or 'paper' (see train swrl)"})
+    offline_ratio: Optional[float] = dataclasses.field(
+        default=None,
+        metadata={"help": "offline share of every RL batch, from the shipped datasets/<object>_manual "
+                  "(default: the trainers' own, 0.5 on the valves and 0 on door and drawer)"},
+    )
     cases: str = dataclasses.field(default="paper", metadata={"help": "'paper' or N cases per object"})
     case_seed: int = dataclasses.field(default=0, metadata={"help": "seed of the case generator"})
     jobs: int = dataclasses.field(default=2, metadata={"help": "training runs side by side"})
@@ -68,6 +74,8 @@ class CompareConfig:
             raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_METHODS)} (Manual always runs)")
         if self.cases != "paper" and not (self.cases.isdigit() and int(self.cases) > 0):
             raise ValueError(f"--cases {self.cases!r}: use 'paper' or a positive number of cases per object")
+        if self.offline_ratio is not None and not 0.0 <= self.offline_ratio <= 1.0:
+            raise ValueError(f"--offline-ratio must be in [0, 1], got {self.offline_ratio}")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
 
@@ -109,9 +117,14 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
 
     resume = (run / "checkpoint").is_dir()
+    offline = {}
+    if config.offline_ratio is not None:
+        offline = dict(offline_ratio_sk=config.offline_ratio, offline_ratio_sr=config.offline_ratio)
+        if config.offline_ratio > 0:
+            offline["dataset"] = (str(shipped_dataset(object_name)),)
     train = SwRLConfig(
         env=OBJECT_ENVS[object_name], steps=config.steps, out=str(run), preset=config.preset,
-        seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1),
+        seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
     )
     summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
