@@ -40,6 +40,10 @@ def test_compare_trains_evaluates_reports_and_resumes(tmp_path):
     run_compare(config)
     assert _mtimes(hw / "swrl") | _mtimes(hw / "bc") == before
 
+    # other learner settings would mix two experiments in one folder
+    with pytest.raises(ValueError, match="preset='cpu'"):
+        run_compare(CompareConfig(**{**config.__dict__, "preset": "paper"}))
+
     # a bigger budget resumes the SwRL run from its checkpoint and evaluates it again
     longer = CompareConfig(**{**config.__dict__, "steps": 50})
     assert [t[0] for t in training_tasks(longer, "handwheel")] == ["swrl"]

@@ -40,6 +40,10 @@ RL_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 LEARNED_METHODS = RL_METHODS + ("bc",)
 SHIPPED_DATASETS = Path(__file__).resolve().parents[2] / "datasets"
 SUMMARY = "train_summary.json"
+CONFIG_FILE = "compare_config.json"
+# settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
+# cases may change: those are detected per run)
+FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs")
 
 
 @dataclasses.dataclass
@@ -198,13 +202,24 @@ def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
     return runs + [manual_run]
 
 
+def _check_same_settings(config: CompareConfig, path: Path) -> None:
+    if not path.exists():
+        return
+    before = json.loads(path.read_text())
+    changed = [f for f in FIXED_FIELDS if before.get(f) != getattr(config, f)]
+    if changed:
+        was = ", ".join(f"{f}={before.get(f)!r}" for f in changed)
+        raise ValueError(f"{path.parent} was made with {was}: keep those flags, or choose another --out")
+
+
 def run_compare(config: CompareConfig) -> Path:
     """Object by object: train, evaluate, rewrite the report (so a long run shows results early)."""
     from swrl_rlpd.eval.report import build_report
 
     out = Path(config.out)
+    _check_same_settings(config, out / CONFIG_FILE)
     out.mkdir(parents=True, exist_ok=True)
-    save_config(config, out / "compare_config.json")
+    save_config(config, out / CONFIG_FILE)
     runs: list[Path] = []
     for object_name in config.objects:
         train_object(config, object_name)
