@@ -12,7 +12,6 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-DATASET = Path(__file__).resolve().parents[2] / "datasets" / "handwheel_manual"
 
 
 def run(quick: bool = False) -> dict:
@@ -21,7 +20,7 @@ def run(quick: bool = False) -> dict:
     steps = 1_000 if quick else 3_000
     with tempfile.TemporaryDirectory() as tmp:
         config = SwRLConfig(
-            steps=steps, out=str(Path(tmp) / "run"), dataset=(str(DATASET),) if DATASET.is_dir() else (),
+            steps=steps, out=str(Path(tmp) / "run"),  # the valve default: the shipped Manual data, 1:1
             learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True,
         )
         trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))

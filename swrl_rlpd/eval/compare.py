@@ -29,6 +29,7 @@ from typing import Optional
 from tqdm import tqdm
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
+from swrl_rlpd.datasets.shipped import shipped_dataset
 
 OBJECT_ENVS = {
     "handwheel": "swrl_rlpd/HandwheelValve-v0",
@@ -38,7 +39,6 @@ OBJECT_ENVS = {
 }
 RL_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 LEARNED_METHODS = RL_METHODS + ("bc",)
-SHIPPED_DATASETS = Path(__file__).resolve().parents[2] / "datasets"
 SUMMARY = "train_summary.json"
 CONFIG_FILE = "compare_config.json"
 # settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
@@ -84,10 +84,12 @@ class CompareConfig:
             raise ValueError("steps, jobs and workers must be >= 1")
 
 
-def shipped_dataset(object_name: str) -> Path:
-    path = SHIPPED_DATASETS / f"{object_name}_manual"
-    if not (path / "meta" / "info.json").exists():
-        raise FileNotFoundError(f"{path} is missing: rebuild the shipped datasets with `bash datasets/regenerate.sh`")
+def manual_dataset(object_name: str) -> Path:
+    path = shipped_dataset(object_name)
+    if path is None:
+        raise FileNotFoundError(
+            f"datasets/{object_name}_manual is missing: rebuild the shipped datasets with `bash datasets/regenerate.sh`"
+        )
     return path
 
 
@@ -114,7 +116,7 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
         from swrl_rlpd.learners.bc import BCConfig, train_bc
 
         _, metrics = train_bc(BCConfig(
-            dataset=(str(shipped_dataset(object_name)),), out=str(run), env=OBJECT_ENVS[object_name],
+            dataset=(str(manual_dataset(object_name)),), out=str(run), env=OBJECT_ENVS[object_name],
             epochs=config.bc_epochs, seed=config.seed, quiet=True,
         ))
         return method, object_name, metrics
@@ -125,7 +127,7 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
     if config.offline_ratio is not None:
         offline = dict(offline_ratio_sk=config.offline_ratio, offline_ratio_sr=config.offline_ratio)
         if config.offline_ratio > 0:
-            offline["dataset"] = (str(shipped_dataset(object_name)),)
+            offline["dataset"] = (str(manual_dataset(object_name)),)
     train = SwRLConfig(
         env=OBJECT_ENVS[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,

@@ -64,6 +64,7 @@ from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
+from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
@@ -72,7 +73,6 @@ TRAINERS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 # trainer -> the policies it trains
 POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
 VALVE_OBJECTS = ("handwheel", "lever")
-SHIPPED_DATASETS = Path(__file__).resolve().parents[2] / "datasets"
 
 PRESETS: dict[str, dict] = {
     "paper": dict(
@@ -339,10 +339,8 @@ class SwRLTrainer:
 
     def _shipped_dataset(self) -> tuple[str, ...]:
         """The valve tasks use Manual data by default: the shipped dataset when none is given."""
-        shipped = SHIPPED_DATASETS / f"{self.object_name}_manual"
-        if self.object_name in VALVE_OBJECTS and (shipped / "meta" / "info.json").is_file():
-            return (str(shipped),)
-        return ()
+        shipped = shipped_dataset(self.object_name)
+        return (str(shipped),) if self.object_name in VALVE_OBJECTS and shipped else ()
 
     def _offline_data(self) -> TensorDict:
         if not self.datasets:
