@@ -30,13 +30,9 @@ from tqdm import tqdm
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets.shipped import shipped_dataset
+from swrl_rlpd.envs.registration import ENV_IDS
 
-OBJECT_ENVS = {
-    "handwheel": "swrl_rlpd/HandwheelValve-v0",
-    "lever": "swrl_rlpd/LeverValve-v0",
-    "door": "swrl_rlpd/Door-v0",
-    "drawer": "swrl_rlpd/Drawer-v0",
-}
+OBJECT_ENVS = {object_name: env_id for env_id, object_name in ENV_IDS.items()}
 RL_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 LEARNED_METHODS = RL_METHODS + ("bc",)
 SUMMARY = "train_summary.json"
