@@ -39,9 +39,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, FileExistsError) as err:
+    except (ValueError, FileNotFoundError, FileExistsError, FloatingPointError) as err:
         print(f"swrl-rlpd {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as stop:
+        print(f"swrl-rlpd {args.command}: interrupted ({stop or 'SIGINT'}); what was saved is kept "
+              "(a training run continues with --resume)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

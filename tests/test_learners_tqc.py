@@ -80,7 +80,7 @@ class _FixedActor(nn.Module):
         self.log_prob = log_prob
         self.dummy = nn.Parameter(torch.zeros(()))
 
-    def sample(self, obs):
+    def sample(self, obs, generator=None):
         return torch.zeros(obs.shape[0], 1), torch.full((obs.shape[0],), self.log_prob)
 
 

@@ -40,7 +40,13 @@ def test_cpu_preset_temperatures_per_policy_and_flags_win(tmp_path):
     # the paper preset has no per-policy values: both use the shared TQC config
     paper = SwRLConfig(env=ENV, preset="paper")
     assert policy_overrides(paper) == {}
-    assert policy_overrides(SwRLConfig(env=ENV, preset="paper", sr_init_alpha=0.1)) == {"sr": {"init_alpha": 0.1}}
+    # the vanilla baseline's continuous policy explores as the S_R policy does (equal baselines)
+    assert policy_overrides(SwRLConfig(env=ENV, preset="paper", sr_init_alpha=0.1)) == {
+        "sr": {"init_alpha": 0.1}, "joint": {"init_alpha": 0.1},
+    }
+    vanilla = _trainer(tmp_path / "vanilla", "vanilla")
+    assert vanilla.agents["joint"].config.actor_init_std == cpu["policies"]["sr"]["actor_init_std"]
+    assert vanilla.agents["joint"].config.init_alpha == cpu["policies"]["sr"]["init_alpha"]
 
 
 def test_overrides_are_saved_with_the_run_and_only_for_its_policies(tmp_path):

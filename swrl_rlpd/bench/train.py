@@ -1,10 +1,13 @@
 """`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
-handwheel valve, shipped Manual data mixed 1:1), and where the time goes.
+handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured twice side by
+side, with the two policies' updates in parallel threads (the default) and one after the other.
 
-Keys: `train_env_steps_per_s` (env steps per wall second of the training loop, updates included),
-`sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient updates),
-`act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient update of
-each policy, batch sampling included), `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
+Keys (of the parallel run unless prefixed): `train_env_steps_per_s` (env steps per wall second of
+the training loop, updates included), `sequential_env_steps_per_s`, `parallel_speedup` (their
+ratio), `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
+updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient
+update of each policy, batch sampling included; wall time, so parallel updates count once),
+`hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
 """
 
 from __future__ import annotations
@@ -13,28 +16,35 @@ import tempfile
 from pathlib import Path
 
 
-
-def run(quick: bool = False) -> dict:
+def _measure(steps: int, parallel: bool) -> tuple[dict, object]:
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
 
-    steps = 1_000 if quick else 3_000
     with tempfile.TemporaryDirectory() as tmp:
         config = SwRLConfig(
             steps=steps, out=str(Path(tmp) / "run"),  # the valve default: the shipped Manual data, 1:1
-            learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True,
+            learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True, parallel_learners=parallel,
         )
         trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))
-        summary = trainer.train()
+        return trainer.train(), trainer
+
+
+def run(quick: bool = False) -> dict:
+    steps = 1_000 if quick else 3_000
+    sequential, _ = _measure(steps, parallel=False)
+    summary, trainer = _measure(steps, parallel=True)
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
     return {
-        "preset": config.preset,
+        "preset": trainer.run.preset,
         "env_steps": summary["env_steps"],
         "update_every": trainer.update_every,
         "updates_per_round": trainer.updates_per_round,
         "train_env_steps_per_s": summary["env_steps_per_s"],
+        "sequential_env_steps_per_s": sequential["env_steps_per_s"],
+        "parallel_speedup": summary["env_steps_per_s"] / sequential["env_steps_per_s"],
         "sim_fraction": summary["sim_fraction"],
         "learn_fraction": summary["learn_s"] / busy,
         "act_fraction": summary["act_s"] / busy,
         "ms_per_update_pair": 1000 * summary["learn_s"] / max(trainer.updates["sk"], 1),
+        "sequential_ms_per_update_pair": 1000 * sequential["learn_s"] / max(sequential["updates"]["sk"], 1),
         "hours_per_100k_steps": 100_000 / summary["env_steps_per_s"] / 3600,
     }

@@ -23,8 +23,9 @@ from tqdm import tqdm
 
 import swrl_rlpd
 from swrl_rlpd.collect.manual import ManualPolicy
-from swrl_rlpd.datasets import lerobot_io, schema
+from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
+from swrl_rlpd.interrupts import signals_deferred
 
 
 @dataclass
@@ -204,12 +205,19 @@ def collect_episodes(
     task = lerobot_io.task_for(object_name)
     features = schema.lerobot_features(base.n_redundant, tuple(base.case_keys))
     if resuming:
+        if journal.has_journal(root):
+            env.close()
+            raise ValueError(
+                f"--resume: the last collection into {root} did not finish (its journal is still there); "
+                f"run `swrl-rlpd dataset repair {root}` first, then resume"
+            )
         try:
             dataset = lerobot_io.open_dataset(root, config.repo_id or None)
         except Exception as err:  # noqa: BLE001 - lerobot fails in many ways on a damaged dataset
             env.close()
             raise ValueError(
                 f"--resume: {root} cannot be opened as a LeRobot dataset ({type(err).__name__}: {err}); "
+                f"`swrl-rlpd dataset repair {root}` rebuilds it from what survived, "
                 f"`swrl-rlpd dataset validate {root}` lists what is wrong"
             ) from err
         _check_resume_features(root, lerobot_io.user_features(dataset.features), features)
@@ -225,6 +233,7 @@ def collect_episodes(
             episodes = _episode_stream(config, env, env_kwargs, policy_factory, seeds, stack)
             for episode in episodes:
                 with guard.deferred():  # a signal now waits until the episode is on disk
+                    journal.write_episode(root, first + written, episode, seeds[written])  # survives a kill
                     try:
                         lerobot_io.write_episode(dataset, episode, task)
                     except BaseException:
@@ -241,13 +250,15 @@ def collect_episodes(
         failure = err
     finally:
         bar.close()
-        dataset.finalize()
-        env.close()
-        total = dataset.meta.total_episodes
-        if total == 0:
-            shutil.rmtree(root)  # lerobot cannot open a dataset without episodes: leave nothing
-        else:
-            _record_collection(root, config, base, policy_factory, seeds[:written], env_kwargs, resuming)
+        with signals_deferred(reraise=False):  # a repeated signal must not cut finalize short
+            dataset.finalize()
+            env.close()
+            total = dataset.meta.total_episodes
+            if total == 0:
+                shutil.rmtree(root)  # lerobot cannot open a dataset without episodes: leave nothing
+            else:
+                _record_collection(root, config, base, policy_factory, seeds[:written], env_kwargs, resuming)
+                journal.clear(root)  # finalized: every journaled episode is in the dataset now
 
     result = CollectResult(
         root=root,

@@ -1,4 +1,4 @@
-"""`swrl-rlpd dataset info|validate|export-hdf5|import-hdf5|merge|publish`."""
+"""`swrl-rlpd dataset info|validate|repair|export-hdf5|import-hdf5|merge|publish`."""
 
 from __future__ import annotations
 
@@ -24,6 +24,21 @@ def _validate(args) -> int:
             print(f"  - {problem}")
         return 1
     print(f"{args.path}: valid")
+    return 0
+
+
+def _repair(args) -> int:
+    from swrl_rlpd.datasets.repair import repair_dataset
+
+    report = repair_dataset(args.path)
+    if not report.repaired:
+        print(f"{args.path}: nothing to repair ({report.kept} episodes, stock lerobot opens it)")
+        return 0
+    print(
+        f"{args.path}: repaired: {report.kept} episodes kept ({report.from_journal} recovered from the "
+        f"collection journal); dropped the torn tail: files {report.dropped_files or 'none'}, incomplete "
+        f"episodes {report.dropped_episodes or 'none'}; the old folder is in {report.backup}"
+    )
     return 0
 
 
@@ -76,6 +91,10 @@ def register(subparsers) -> None:
     p = sub.add_parser("validate", help="check schema, dtypes, values, boundaries; non-zero exit if invalid")
     p.add_argument("path")
     p.set_defaults(func=_validate)
+
+    p = sub.add_parser("repair", help="rebuild a dataset a killed collection left unreadable (drops only the torn tail)")
+    p.add_argument("path")
+    p.set_defaults(func=_repair)
 
     p = sub.add_parser("export-hdf5", help="write the dataset as HDF5 in the robomimic layout")
     p.add_argument("path")

@@ -140,6 +140,17 @@ def load_lerobot_transitions(
     if force.size and (force.min() < 0 or force.max() >= n_force):
         raise ValueError(f"dataset {root}: {schema.ACTION_FORCE} outside [0, {n_force}) (the env has {n_force} force choices)")
 
+    for key in (schema.OBS_STATE, schema.NEXT_OBS_STATE, schema.ACTION_REDUNDANT, schema.REWARD,
+                schema.REWARD_SK, schema.REWARD_SR):
+        values = cols[key].reshape(len(force), -1)
+        bad = np.flatnonzero(~np.isfinite(values).all(axis=1))
+        if bad.size:
+            first = bad[0]
+            raise ValueError(
+                f"dataset {root}: {key} is not finite (NaN or inf) in {bad.size} frame(s), first at episode "
+                f"{int(episode[first])} frame {int(frame_index[first])}; repair or drop those episodes "
+                "before training on it"
+            )
     obs = _windows(cols[schema.OBS_STATE], frame_index)
     next_obs = np.concatenate([obs[:, 1:], cols[schema.NEXT_OBS_STATE][:, None]], axis=1)
     n = len(force)
@@ -194,8 +205,10 @@ def offline_buffer(
 
 class MixedReplay:
     """RLPD symmetric sampling: `sample(B)` returns round(ratio * B) offline transitions followed by
-    B - round(ratio * B) online ones, drawn uniformly with replacement within each buffer.
-    ratio 0 samples the online buffer only (no offline buffer needed)."""
+    B - round(ratio * B) online ones, drawn uniformly with replacement within each buffer, each row
+    flagged in `schema.TD_OFFLINE`. ratio 0 samples the online buffer only (no offline buffer
+    needed). `sample(B, chunks=k)` returns k such batches one after the other, so every chunk of B
+    (one critic step of a UTD > 1 update) keeps the exact ratio."""
 
     def __init__(self, online: TensorDictReplayBuffer, offline: TensorDictReplayBuffer | None = None, ratio: float = 0.5):
         if not 0.0 <= ratio <= 1.0:
@@ -208,16 +221,21 @@ class MixedReplay:
         n_offline = round(self.ratio * batch_size)
         return n_offline, batch_size - n_offline
 
-    def sample(self, batch_size: int) -> TensorDict:
+    def sample(self, batch_size: int, chunks: int = 1) -> TensorDict:
+        if chunks > 1:
+            return torch.cat([self.sample(batch_size) for _ in range(chunks)])
         n_offline, n_online = self.split(batch_size)
-        parts = []
+        parts = []  # (batch, from the offline buffer)
         if n_offline:
-            parts.append(self.offline.sample(n_offline))
+            parts.append((self.offline.sample(n_offline), True))
         if n_online:
             if len(self.online) == 0:
                 raise ValueError("the online buffer is empty: add transitions before sampling")
-            parts.append(self.online.sample(n_online))
-        if len(parts) == 1:
-            return parts[0]
-        keys = parts[1].keys(include_nested=True, leaves_only=True)
-        return torch.cat([p.select(*keys) for p in parts])
+            parts.append((self.online.sample(n_online), False))
+        keys = parts[-1][0].keys(include_nested=True, leaves_only=True)
+        batches = []
+        for batch, offline in parts:
+            batch = batch.select(*keys)
+            batch[schema.TD_OFFLINE] = torch.full((len(batch),), offline)
+            batches.append(batch)
+        return batches[0] if len(batches) == 1 else torch.cat(batches)

@@ -53,6 +53,8 @@ TD_REWARD_SR = "reward_sr"
 TD_TERMINATED = "terminated"
 TD_TRUNCATED = "truncated"
 TD_DONE = "done"
+# set by the mixed sampler: True on the rows that came from the offline (demonstration) buffer
+TD_OFFLINE = "is_offline"
 
 FRAME_NAMES = (
     [f"q{i}_norm" for i in range(1, 8)]

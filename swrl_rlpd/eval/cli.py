@@ -48,10 +48,10 @@ def _run(args: argparse.Namespace) -> int:
             f"checkpoint {checkpoint} does not exist: train first (`swrl-rlpd train {args.method} --out {run}`) "
             "or pass --checkpoint"
         )
-    spec = PolicySpec(args.method, args.env, checkpoint)
+    spec = PolicySpec(args.method, args.env, checkpoint, stochastic=args.stochastic)
     result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed)
     print(json.dumps(result["summary"]))
-    print(f"results: {run / 'eval' / name / args.method}")
+    print(f"results: {run / 'eval' / name / spec.label}")
     return 0
 
 
@@ -65,4 +65,7 @@ def register(subparsers) -> None:
     parser.add_argument("--case-seed", type=int, default=0, help="seed of the case generator")
     parser.add_argument("--seed", type=int, default=0, help="case i is reset with seed + i")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (one env each)")
+    parser.add_argument("--stochastic", action="store_true",
+                        help="RL methods sample their actions (seeded per case) instead of the mode; "
+                             "results go to <method>-stochastic/")
     parser.set_defaults(func=_run)

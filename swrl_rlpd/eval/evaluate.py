@@ -32,6 +32,7 @@ from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
 
 METHODS = ("swrl", "manual", "bc", "vanilla", "swrl-sr", "swrl-sk")
+STOCHASTIC_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 
 
 def is_prismatic(object_name: str) -> bool:
@@ -41,19 +42,32 @@ def is_prismatic(object_name: str) -> bool:
 
 @dataclass(frozen=True)
 class PolicySpec:
+    """`stochastic`: the RL policies sample their actions (seeded per case) instead of taking the
+    mode; deterministic argmax can stall a force policy on a stuck object, whose window then barely
+    changes, so both are reported. Its results go to `<method>-stochastic/`."""
+
     method: str
     env_id: str
     checkpoint: str | None = None
+    stochastic: bool = False
 
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
         if self.method != "manual" and not self.checkpoint:
             raise ValueError(f"method {self.method!r} needs a checkpoint (--checkpoint or a trained --run)")
+        if self.stochastic and self.method not in STOCHASTIC_METHODS:
+            raise ValueError(f"--stochastic applies to the RL methods ({', '.join(STOCHASTIC_METHODS)}), not {self.method!r}")
+
+    @property
+    def label(self) -> str:
+        """The results folder's name: the method, and `-stochastic` for sampled actions."""
+        return f"{self.method}-stochastic" if self.stochastic else self.method
 
 
 def make_policy(spec: PolicySpec, env: gym.Env):
-    """An object with `reset()` and `act(obs) -> {"force": int, "redundant": array}`, deterministic."""
+    """An object with `reset()` and `act(obs) -> {"force": int, "redundant": array}`; deterministic
+    unless `spec.stochastic`."""
     if spec.method == "manual":
         from swrl_rlpd.collect.manual import ManualPolicy
 
@@ -64,7 +78,7 @@ def make_policy(spec: PolicySpec, env: gym.Env):
         return BCPolicy.load(spec.checkpoint)
     from swrl_rlpd.learners.swrl import load_policy
 
-    return load_policy(spec.method, spec.checkpoint, env)
+    return load_policy(spec.method, spec.checkpoint, env, deterministic=not spec.stochastic)
 
 
 def object_name(env: gym.Env) -> str:
@@ -111,11 +125,15 @@ def _init_worker(spec: PolicySpec, env_kwargs: dict) -> None:
 
     torch.set_num_threads(1)  # W workers on W cores; intra-op threads would oversubscribe them
     env = gym.make(spec.env_id, **env_kwargs)
-    _worker.update(env=env, policy=make_policy(spec, env))
+    _worker.update(env=env, policy=make_policy(spec, env), stochastic=spec.stochastic)
 
 
 def _run_case(item: tuple[int, dict, int]) -> tuple[int, dict, dict]:
     index, case, seed = item
+    if _worker["stochastic"]:
+        import torch
+
+        torch.manual_seed(seed)  # the sampled actions depend on the case, not on the worker's history
     result, traces = run_episode(_worker["env"], _worker["policy"], case, seed)
     return index, result, traces
 
@@ -130,7 +148,7 @@ def evaluate_cases(
     items = [(i, case, seed + i) for i, case in enumerate(cases)]
     results: list = [None] * len(cases)
     traces: list = [None] * len(cases)
-    bar = tqdm(total=len(cases), desc=f"eval {spec.method}", unit="case")
+    bar = tqdm(total=len(cases), desc=f"eval {spec.label}", unit="case")
     if workers == 1:
         _init_worker(spec, env_kwargs)
         outputs = map(_run_case, items)
@@ -207,8 +225,8 @@ def evaluate_method(
     for case_metrics, value in zip(per_case, metrics.rmp([c["articulated"] for c in per_case], theta_manual)):
         case_metrics["rmp"] = float(value)
     summary = metrics.aggregate(per_case, manual)
-    summary.update(object=name, method=spec.method, seed=seed)
-    _write(eval_dir(run, name, spec.method), spec, cases, per_case, traces, summary)
+    summary.update(object=name, method=spec.method, seed=seed, stochastic=spec.stochastic)
+    _write(eval_dir(run, name, spec.label), spec, cases, per_case, traces, summary)
     return {"summary": summary, "per_case": per_case}
 
 

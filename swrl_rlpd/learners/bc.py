@@ -29,6 +29,7 @@ import argparse
 import csv
 import dataclasses
 import json
+import math
 from pathlib import Path
 from typing import Optional
 
@@ -43,7 +44,7 @@ from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, dataset_spaces, load_many
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
-from swrl_rlpd.learners.networks import LSTMFeatures, mlp
+from swrl_rlpd.learners.networks import LSTMFeatures, Standardize, mlp
 from swrl_rlpd.learners.train_tqc import THREADS_HELP, resolve_device
 
 LOG_FIELDS = ("epoch", "train_loss", "val_loss", "val_force_accuracy", "val_redundant_mse")
@@ -76,25 +77,6 @@ class BCConfig:
     device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
     threads: int = dataclasses.field(default=1, metadata={"help": THREADS_HELP})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
-
-
-class Standardize(nn.Module):
-    """x -> (x - mean) / max(std, min_std) per feature; mean and std are buffers, saved with the weights."""
-
-    def __init__(self, n_features: int):
-        super().__init__()
-        self.register_buffer("mean", torch.zeros(n_features))
-        self.register_buffer("std", torch.ones(n_features))
-
-    @torch.no_grad()
-    def fit(self, frames: torch.Tensor, min_std: float) -> None:
-        if min_std <= 0:
-            raise ValueError(f"min_std must be > 0 (it keeps constant features finite), got {min_std}")
-        self.mean.copy_(frames.mean(0))
-        self.std.copy_(frames.std(0, correction=0).clamp_min(min_std))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / self.std
 
 
 class BCNet(nn.Module):
@@ -183,6 +165,9 @@ def _net_config(config: BCConfig, obs_space: gym.spaces.Box, action_space: gym.s
 
 def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
     """Train; returns the policy and the last epoch's metrics."""
+    for name in ("epochs", "batch_size", "threads"):
+        if getattr(config, name) < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(config, name)}")
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     device = resolve_device(config.device)
@@ -216,6 +201,11 @@ def train_bc(config: BCConfig) -> tuple["BCPolicy", dict]:
                 loss.backward()
                 optimizer.step()
                 total += float(loss.detach()) * len(idx)
+            if not math.isfinite(total):
+                raise FloatingPointError(
+                    f"the BC training loss went non-finite in epoch {epoch}: stopped, no checkpoint written "
+                    "(check the dataset with `swrl-rlpd dataset validate`, or lower --lr)"
+                )
             schedule.step()
             net.eval()
             with torch.no_grad():

@@ -1,31 +1,62 @@
-"""Run checkpoints: weights as safetensors, the config as JSON, the rest (optimizer state, step,
-RNG states) with `torch.save`, read back with `weights_only=True`.
+"""Run checkpoints: one folder, one atomic unit.
 
-A checkpoint folder is written next to its final place and renamed over it, so a crash while saving
-leaves the previous checkpoint intact. Loading checks the config and every tensor name and shape
-before anything is copied into a model, so a checkpoint from another config is refused whole.
+- `model.safetensors` the weights; `config.json` the config;
+- `state.pt` optimizer state, step, RNG states (tensors and plain values, read back with
+  `weights_only=True`, which unpickles no objects);
+- `replay_<name>.safetensors` each replay buffer's filled rows, oldest first (data only: nothing in a
+  run folder is ever unpickled, so a planted pickle cannot run); only what was filled is stored;
+- `manifest.json`, written last, lists every file with its size: a folder whose files do not match
+  it is torn and refused by name.
+
+The folder is written next to its final place and renamed over it, so a crash while saving leaves
+the previous checkpoint intact (a crash between the two renames leaves it as `<name>.old`, which
+loading falls back to). Loading checks the config and every tensor name and shape before anything
+is copied into a model, so a checkpoint from another config is refused whole.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 from typing import Any, Iterable
 
 import torch
 from safetensors.torch import load_file, save_file
+from tensordict import TensorDict
 
-WEIGHTS, CONFIG, STATE = "model.safetensors", "config.json", "state.pt"
+WEIGHTS, CONFIG, STATE, MANIFEST = "model.safetensors", "config.json", "state.pt", "manifest.json"
+REPLAY_PREFIX = "replay_"
 
 
 def _jsonable(config: dict) -> dict:
     return json.loads(json.dumps(config, default=str))
 
 
-def save_checkpoint(directory: str | Path, weights: dict[str, torch.Tensor], config: dict, state: dict[str, Any]) -> Path:
-    """Write `weights`, `config` (JSON-able dict) and `state` (tensors, numbers, strings, lists and
-    dicts of them) to `directory`, replacing an older checkpoint there only once all is written."""
+def replay_rows(buffer) -> TensorDict | None:
+    """A TorchRL buffer's filled rows, oldest first (a full ring buffer is rotated at its write
+    cursor), so that extending an empty buffer with them restores the same FIFO order."""
+    n = len(buffer)
+    if n == 0:
+        return None
+    rows = buffer.storage[:n]
+    if n == buffer.storage.max_size:
+        cursor = buffer.write_count % n
+        rows = torch.cat([rows[cursor:], rows[:cursor]]) if cursor else rows
+    return rows.exclude("index") if "index" in rows.keys() else rows
+
+
+def save_checkpoint(
+    directory: str | Path,
+    weights: dict[str, torch.Tensor],
+    config: dict,
+    state: dict[str, Any],
+    replay: dict[str, TensorDict | None] | None = None,
+) -> Path:
+    """Write `weights`, `config` (JSON-able dict), `state` (tensors, numbers, strings, lists and
+    dicts of them) and the `replay` rows (name -> TensorDict or None) to `directory`, replacing an
+    older checkpoint there only once all is written."""
     directory = Path(directory)
     tmp = directory.with_name(directory.name + ".tmp")
     old = directory.with_name(directory.name + ".old")
@@ -34,12 +65,77 @@ def save_checkpoint(directory: str | Path, weights: dict[str, torch.Tensor], con
     save_file({k: v.detach().cpu().contiguous() for k, v in weights.items()}, tmp / WEIGHTS)
     (tmp / CONFIG).write_text(json.dumps(_jsonable(config), indent=2, sort_keys=True) + "\n")
     torch.save(state, tmp / STATE)
+    for name, rows in (replay or {}).items():
+        flat = {} if rows is None else rows.flatten_keys(".").to_dict()
+        save_file({k: v.cpu().contiguous() for k, v in flat.items()}, tmp / f"{REPLAY_PREFIX}{name}.safetensors")
+    files = sorted(p.name for p in tmp.iterdir())
+    (tmp / MANIFEST).write_text(json.dumps({f: (tmp / f).stat().st_size for f in files}, indent=1) + "\n")
+    _fsync_tree(tmp)
     shutil.rmtree(old, ignore_errors=True)
     if directory.exists():
         directory.rename(old)
     tmp.rename(directory)
     shutil.rmtree(old, ignore_errors=True)
     return directory
+
+
+def _fsync_tree(folder: Path) -> None:
+    """Flush every file and the folder itself, so the rename that follows publishes complete data."""
+    for path in folder.iterdir():
+        with open(path, "rb") as f:
+            os.fsync(f.fileno())
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def checkpoint_dir(directory: str | Path) -> Path:
+    """The checkpoint folder to read: `directory`, or `<directory>.old` when a save was cut off
+    between its two renames."""
+    directory = Path(directory)
+    old = directory.with_name(directory.name + ".old")
+    if not directory.exists() and (old / MANIFEST).is_file():
+        return old
+    return directory
+
+
+def check_complete(directory: Path) -> None:
+    """Refuse a torn checkpoint: one without its manifest or whose files differ from it."""
+    manifest = directory / MANIFEST
+    if not manifest.is_file():
+        raise ValueError(
+            f"checkpoint {directory} is incomplete or from an older version (no {MANIFEST}): refusing to "
+            "load it; train again (a new --out)"
+        )
+    try:
+        listed = json.loads(manifest.read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"checkpoint {directory}: {MANIFEST} is corrupt ({err})") from err
+    problems = []
+    for name, size in listed.items():
+        path = directory / name
+        if not path.is_file():
+            problems.append(f"{name} missing")
+        elif path.stat().st_size != size:
+            problems.append(f"{name} has {path.stat().st_size} bytes, the manifest says {size}")
+    if problems:
+        raise ValueError(f"checkpoint {directory} is torn ({'; '.join(problems)}): refusing to load it")
+
+
+def load_replay(directory: str | Path, name: str) -> TensorDict | None:
+    """The replay rows saved under `name` (None when that buffer was empty). Raises ValueError when
+    the checkpoint has no such buffer (a torn or foreign checkpoint)."""
+    directory = checkpoint_dir(directory)
+    path = directory / f"{REPLAY_PREFIX}{name}.safetensors"
+    if not path.is_file():
+        raise ValueError(f"checkpoint {directory} holds no replay buffer {name!r} ({path.name} missing): refusing to resume without it")
+    flat = load_file(path)
+    if not flat:
+        return None
+    n = len(next(iter(flat.values())))
+    return TensorDict(flat, batch_size=[n]).unflatten_keys(".")
 
 
 def config_differences(saved: dict, current: dict, ignore: Iterable[str] = ()) -> list[str]:
@@ -72,9 +168,10 @@ def load_checkpoint(
     """Read a checkpoint made with the same `config` (fields in `ignore` may differ) whose weights
     have exactly the names and shapes of `expected`; returns (weights, state). Raises ValueError
     naming what differs, FileNotFoundError when there is no checkpoint."""
-    directory = Path(directory)
+    directory = checkpoint_dir(directory)
     if not (directory / WEIGHTS).is_file():
         raise FileNotFoundError(f"no checkpoint in {directory} (expected {WEIGHTS}, {CONFIG}, {STATE})")
+    check_complete(directory)
     saved = json.loads((directory / CONFIG).read_text())
     diffs = config_differences(saved, config, ignore)
     if diffs:

@@ -2,7 +2,9 @@
 
 Observations are either flat vectors (Pendulum, CartPole) or the SwRL window [HISTORY, FRAME_SIZE].
 Features: `"mlp"` flattens the observation and lets the following MLP read it; `"lstm"` runs an LSTM
-over the window (oldest frame first) and keeps its last hidden state.
+over the window (oldest frame first) and keeps its last hidden state (the paper's extractor); `"gru"`
+and `"conv"` are cheaper options (a GRU; two 1-D convolutions over time). All first standardise each
+frame feature (`Standardize`, identity until fitted: TQC's `obs_norm`, BC always).
 
 The critic ensemble is ONE module: its N heads are batched linear layers (weights [N, in, out],
 evaluated with one `baddbmm` per layer), so N critics cost one kernel per layer instead of a Python
@@ -34,14 +36,39 @@ def mlp(in_dim: int, hidden: tuple[int, ...], out_dim: int, layer_norm: bool = F
     return nn.Sequential(*layers)
 
 
+class Standardize(nn.Module):
+    """x -> (x - mean) / std over the last axis; mean and std are buffers, saved with the weights.
+    Until `fit` they are 0 and 1, which change no bits: an unfitted extractor sees the raw input."""
+
+    def __init__(self, n_features: int):
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(n_features))
+        self.register_buffer("std", torch.ones(n_features))
+
+    @torch.no_grad()
+    def fit(self, frames: torch.Tensor, min_std: float) -> None:
+        """Per-feature mean and std of `frames` [N, n_features]; the std is floored at `min_std` so
+        that a constant feature stays finite."""
+        if min_std <= 0:
+            raise ValueError(f"min_std must be > 0 (it keeps constant features finite), got {min_std}")
+        if not torch.isfinite(frames).all():
+            raise ValueError("cannot fit input statistics on non-finite frames")
+        self.mean.copy_(frames.mean(0))
+        self.std.copy_(frames.std(0, correction=0).clamp_min(min_std))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+
 class FlattenFeatures(nn.Module):
     def __init__(self, obs_shape: tuple[int, ...]):
         super().__init__()
         self.n_obs_dims = len(obs_shape)
         self.out_dim = math.prod(obs_shape)
+        self.norm = Standardize(obs_shape[-1])
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs.flatten(-self.n_obs_dims)
+        return self.norm(obs).flatten(-self.n_obs_dims)
 
 
 class LSTMFeatures(nn.Module):
@@ -52,13 +79,51 @@ class LSTMFeatures(nn.Module):
                 f"LSTM features need a [history, frame] observation, got shape {obs_shape}; "
                 "use features='mlp' for flat observations"
             )
+        self.norm = Standardize(obs_shape[1])
         self.lstm = nn.LSTM(obs_shape[1], hidden, batch_first=True)
         self.out_dim = hidden
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         lead = obs.shape[:-2]
-        _, (h, _) = self.lstm(obs.reshape(-1, *obs.shape[-2:]))
+        _, (h, _) = self.lstm(self.norm(obs).reshape(-1, *obs.shape[-2:]))
         return h[-1].reshape(*lead, -1)
+
+
+class GRUFeatures(LSTMFeatures):
+    """A GRU over the window: three gates instead of the LSTM's four, no cell state."""
+
+    def __init__(self, obs_shape: tuple[int, ...], hidden: int):
+        super().__init__(obs_shape, hidden)
+        self.lstm = nn.GRU(obs_shape[1], hidden, batch_first=True)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        lead = obs.shape[:-2]
+        _, h = self.lstm(self.norm(obs).reshape(-1, *obs.shape[-2:]))
+        return h[-1].reshape(*lead, -1)
+
+
+class ConvFeatures(nn.Module):
+    """Two 1-D convolutions over time (kernel 3) on the window, then the newest position's
+    channels and the mean over time: no sequential loop, so it costs a few matrix products."""
+
+    def __init__(self, obs_shape: tuple[int, ...], hidden: int):
+        super().__init__()
+        if len(obs_shape) != 2:
+            raise ValueError(f"conv features need a [history, frame] observation, got shape {obs_shape}")
+        self.norm = Standardize(obs_shape[1])
+        self.conv = nn.Sequential(
+            nn.Conv1d(obs_shape[1], hidden, 3, padding=1), nn.ReLU(), nn.Conv1d(hidden, hidden, 3, padding=1), nn.ReLU(),
+        )
+        self.out_dim = 2 * hidden
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        lead = obs.shape[:-2]
+        x = self.norm(obs).reshape(-1, *obs.shape[-2:]).transpose(1, 2)  # [B, frame, history]
+        y = self.conv(x)
+        return torch.cat([y[..., -1], y.mean(-1)], dim=-1).reshape(*lead, -1)
+
+
+FEATURES = {"mlp": "flattened window", "lstm": "LSTM (the paper's)", "gru": "GRU", "conv": "1-D convolution over time"}
 
 
 def make_features(kind: str, obs_shape: tuple[int, ...], lstm_hidden: int) -> nn.Module:
@@ -66,7 +131,11 @@ def make_features(kind: str, obs_shape: tuple[int, ...], lstm_hidden: int) -> nn
         return FlattenFeatures(obs_shape)
     if kind == "lstm":
         return LSTMFeatures(obs_shape, lstm_hidden)
-    raise ValueError(f"unknown features {kind!r}: choose 'mlp' or 'lstm'")
+    if kind == "gru":
+        return GRUFeatures(obs_shape, lstm_hidden)
+    if kind == "conv":
+        return ConvFeatures(obs_shape, lstm_hidden)
+    raise ValueError(f"unknown features {kind!r}: choose one of {', '.join(FEATURES)}")
 
 
 class EnsembleLinear(nn.Module):
@@ -120,10 +189,12 @@ class TanhGaussianActor(nn.Module):
         mean, log_std = self.net(self.features(obs)).chunk(2, dim=-1)
         return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
 
-    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """A reparameterised sample and its log-probability [B] (tanh correction included)."""
+    def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """A reparameterised sample and its log-probability [B] (tanh correction included); the
+        noise comes from `generator` (default: torch's global one)."""
         mean, log_std = self(obs)
-        u = Normal(mean, log_std.exp()).rsample()
+        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+        u = mean + log_std.exp() * noise
         # log(1 - tanh(u)^2) written in a numerically stable form
         correction = 2.0 * (math.log(2.0) - u - nn.functional.softplus(-2.0 * u))
         log_prob = (Normal(mean, log_std.exp()).log_prob(u) - correction).sum(-1)

@@ -36,8 +36,8 @@ episode against Manual's 78-556) and not the back-off near joint limits that the
 Run folder: `config.json` (trainer, run and agent configs), `train_log.csv` (one row per episode:
 return_sk, return_sr, length, final object joint position, termination, losses),
 `train_summary.json` (steps, wall time, time in simulation vs learning), `checkpoint/` (weights,
-optimizer and RNG state; every `checkpoint_every` steps and at exit) and `checkpoint_replay/` (the
-online buffers) so `--resume` continues the same run.
+optimizer and RNG state and the online buffers' filled rows, one atomic unit; every
+`checkpoint_every` steps, at exit, and on SIGINT or SIGTERM) so `--resume` continues the same run.
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ import csv
 import dataclasses
 import json
 import math
-import shutil
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Optional
 
@@ -66,7 +66,10 @@ from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
-from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
+from swrl_rlpd.interrupts import signals_deferred, terminate_as_interrupt
+from swrl_rlpd.learners.checkpoint import (
+    CONFIG, checkpoint_dir, load_checkpoint, load_replay, replay_rows, save_checkpoint,
+)
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 TRAINERS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
@@ -104,7 +107,7 @@ PRESETS: dict[str, dict] = {
     ),
 }
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
 
 
 @dataclasses.dataclass
@@ -140,6 +143,12 @@ class SwRLConfig:
     sr_actor_init_std: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "S_R actor starts at mean 0 with this std (default from the preset)"}
     )
+    sk_bc_weight: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "behaviour-cloning weight of the S_K actor on offline rows (default from the preset)"}
+    )
+    sr_bc_weight: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "behaviour-cloning weight of the S_R actor on offline rows (default from the preset)"}
+    )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: int = 200_000
     checkpoint_every: int = 10_000
@@ -150,12 +159,19 @@ class SwRLConfig:
         metadata={"help": "torch intra-op threads (1: these small networks gain little from 2 threads, "
                   "and lose 5-10x when the cores are shared)"},
     )
+    parallel_learners: bool = dataclasses.field(
+        default=True,
+        metadata={"help": "update the policies at the same time, one thread (core) each; the same results as "
+                  "one after the other (--no-parallel-learners)"},
+    )
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
 
 # fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = tuple(f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "torch_threads", "quiet"))
+RESUMABLE = tuple(
+    f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "torch_threads", "quiet", "parallel_learners")
+)
 LOG_FIELDS = (
     "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
     "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
@@ -170,13 +186,17 @@ def resolve_device(name: str) -> torch.device:
 
 
 def policy_overrides(run: SwRLConfig) -> dict[str, dict]:
-    """Per-policy TQC fields: the preset's, then the --sk-* / --sr-* flags given."""
+    """Per-policy TQC fields: the preset's, then the --sk-* / --sr-* flags given. The vanilla
+    baseline's one continuous policy ("joint") gets the S_R policy's, so that it explores the S_R
+    accelerations as SwRL's S_R policy does (equal baselines)."""
     out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
     for name in ("sk", "sr"):
         for field in POLICY_FIELDS:
             value = getattr(run, f"{name}_{field}", None)
             if value is not None:
                 out.setdefault(name, {})[field] = value
+    if "sr" in out:
+        out.setdefault("joint", dict(out["sr"]))
     return out
 
 
@@ -298,11 +318,17 @@ class SwRLTrainer:
         self.updates_per_round = run.updates_per_round or preset["updates_per_round"]
         if self.update_every < 1 or self.updates_per_round < 1:
             raise ValueError("update_every and updates_per_round must be >= 1")
+        for name in ("steps", "buffer_size", "checkpoint_every", "torch_threads"):
+            if getattr(run, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
         self.out = Path(run.out)
         env_kwargs = {}
         if run.episode_time_limit is not None:
             env_kwargs["config"] = EnvConfig(time_limit=run.episode_time_limit)
-        self.env = gym.make(run.env, **env_kwargs)
+        try:
+            self.env = gym.make(run.env, **env_kwargs)
+        except gym.error.Error as err:
+            raise ValueError(f"--env {run.env}: {err}") from err
         if not isinstance(self.env.action_space, gym.spaces.Dict):
             raise ValueError(f"{run.env} is not a SwRL env (Dict action force + redundant); use `train tqc`")
         self.object_name = _object_of(self.env)
@@ -312,7 +338,10 @@ class SwRLTrainer:
         self.names = POLICIES[trainer]
         self.policy_overrides = {n: v for n, v in policy_overrides(run).items() if n in self.names}
         self.agents = build_agents(self.names, self.env, agent_config, self.device, self.policy_overrides)
+        for i, n in enumerate(self.names):  # each update's noise from its own stream: thread-order free
+            self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
+        self._learners = None  # the thread pool of parallel_learners, made in train()
         self.n_force = int(self.env.action_space["force"].n)
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
@@ -325,12 +354,14 @@ class SwRLTrainer:
             n: online_buffer(run.buffer_size, scratch_dir=self.out / f"replay_memmap_{n}") for n in self.names
         }
         self.replays = {}
+        self._offline_frames = {}  # input statistics for obs_norm come from these when a policy has offline data
         for n in self.names:
             offline_n = None
             if ratios[n] > 0:
                 data = offline.select(*_buffer_keys(n))
                 offline_n = TensorDictReplayBuffer(storage=LazyTensorStorage(len(data)))
                 offline_n.extend(data)
+                self._offline_frames[n] = data[schema.TD_OBS]
             self.replays[n] = MixedReplay(self.buffers[n], offline_n, ratios[n])
         self.ratios = {n: ratios[n] for n in self.names}
         self.step = self.episode = 0
@@ -398,15 +429,42 @@ class SwRLTrainer:
         for n in self.names:
             self.buffers[n].add(td.select(*_buffer_keys(n)))
 
+    def _fit_obs_norm(self, name: str) -> None:
+        """obs_norm: fit a policy's input statistics once, before its first update, on its offline
+        frames or else on the online frames gathered so far (learning_starts of them)."""
+        buffer = self.buffers[name]
+        frames = self._offline_frames.get(name)
+        if frames is None:
+            frames = buffer.storage[: len(buffer)][schema.TD_OBS]
+        self.agents[name].fit_obs_norm(frames)
+
     def update_round(self) -> dict[str, float]:
-        """`updates_per_round` updates of every policy, one policy after the other."""
-        out: dict[str, float] = {}
+        """`updates_per_round` updates of every policy. The batches are drawn here, in the order
+        the sequential loop draws them; each policy's updates then run in its own thread (with
+        `parallel_learners`) or one policy after the other. An update reads only its batch and its
+        own agent (its noise from the agent's generator), so both ways give the same weights."""
+        batches: dict[str, list[TensorDict]] = {n: [] for n in self.names}
         for _ in range(self.updates_per_round):
             for n in self.names:
                 c = self.agents[n].config
-                m = self.agents[n].update(self.replays[n].sample(c.utd * c.batch_size))
-                self.updates[n] += 1
-                out[f"loss_critic_{n}"], out[f"loss_actor_{n}"] = m["loss_critic"], m["loss_actor"]
+                if c.obs_norm and self.updates[n] == 0 and not batches[n]:
+                    self._fit_obs_norm(n)
+                batches[n].append(self.replays[n].sample(c.batch_size, chunks=c.utd))
+
+        def learn(name: str) -> dict[str, float]:
+            for batch in batches[name]:
+                metrics = self.agents[name].update(batch)
+            return metrics
+
+        if self._learners is not None:
+            futures = {n: self._learners.submit(learn, n) for n in self.names}
+            results = {n: f.result() for n, f in futures.items()}  # a learner's exception surfaces here
+        else:
+            results = {n: learn(n) for n in self.names}
+        out: dict[str, float] = {}
+        for n, m in results.items():
+            self.updates[n] += self.updates_per_round
+            out[f"loss_critic_{n}"], out[f"loss_actor_{n}"] = m["loss_critic"], m["loss_actor"]
         return out
 
     # checkpoints --------------------------------------------------------------------------------
@@ -436,21 +494,17 @@ class SwRLTrainer:
             "timing": {**self.timing, "prior_wall_s": wall_s},
             "torch_rng": torch.get_rng_state(),
         }
-        replay_dir = self.out / "checkpoint_replay"
-        shutil.rmtree(replay_dir, ignore_errors=True)
-        replay_dir.mkdir(parents=True)
-        for n, buffer in self.buffers.items():
-            if len(buffer):
-                buffer.dumps(replay_dir / n)
-        save_checkpoint(self.out / "checkpoint", self.weights(), self.full_config(), state)
+        replay = {n: replay_rows(b) for n, b in self.buffers.items()}
+        save_checkpoint(self.out / "checkpoint", self.weights(), self.full_config(), state, replay)
 
     def restore(self) -> None:
         weights, state = load_checkpoint(self.out / "checkpoint", self.full_config(), self.weights(), ignore=RESUMABLE)
         for n, a in self.agents.items():
             a.load_state_dict({k[len(n) + 1:]: v for k, v in weights.items() if k.startswith(n + ".")})
             a.load_optimizer_state_dict(state["optimizers"][n])
-            if (self.out / "checkpoint_replay" / n).exists():
-                self.buffers[n].loads(self.out / "checkpoint_replay" / n)
+            rows = load_replay(self.out / "checkpoint", n)
+            if rows is not None:
+                self.buffers[n].extend(rows)
         self.step, self.episode = state["step"], state["episode"]
         self.updates = dict(state["updates"])
         self.timing = dict(state["timing"])
@@ -459,10 +513,10 @@ class SwRLTrainer:
     # the loop -----------------------------------------------------------------------------------
     def train(self) -> dict:
         run, out = self.run, self.out
-        if (out / "checkpoint").exists() and not run.resume:
+        if checkpoint_dir(out / "checkpoint").exists() and not run.resume:
             raise FileExistsError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
         if run.resume:
-            if not (out / "checkpoint").exists():
+            if not checkpoint_dir(out / "checkpoint").exists():
                 raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoint'}")
             self.restore()
         out.mkdir(parents=True, exist_ok=True)
@@ -480,49 +534,72 @@ class SwRLTrainer:
         obs, info = self.env.reset(seed=run.seed + self.episode)
         start_pos, ret_sk, ret_sr, length, losses = float(info["joint_pos"]), 0.0, 0.0, 0, {}
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
+        diverged = False
+        if run.parallel_learners and len(self.names) > 1:
+            threads = run.torch_threads
+            self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
+                                                initializer=lambda: torch.set_num_threads(threads))
         try:
-            while self.step < run.steps:
-                t = time.perf_counter()
-                action = self.act(obs)
-                t_act = time.perf_counter()
-                env_action = {"force": action["force"], "redundant": action["redundant"]}
-                next_obs, _, terminated, truncated, info = self.env.step(env_action)
-                t_sim = time.perf_counter()
-                self.add(self.transition(obs, action, next_obs, info, terminated, truncated))
-                self.step += 1
-                ret_sk += float(info["reward_sk"])
-                ret_sr += float(info["reward_sr"])
-                length += 1
-                if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
-                    losses = self.update_round()
-                t_learn = time.perf_counter()
-                self.timing["act_s"] += t_act - t
-                self.timing["sim_s"] += t_sim - t_act
-                self.timing["learn_s"] += t_learn - t_sim
-                if terminated or truncated:
-                    self.episode += 1
-                    pos = float(info["joint_pos"])
-                    row = dict(
-                        episode=self.episode, env_step=self.step, return_sk=ret_sk, return_sr=ret_sr,
-                        length=length, final_joint_pos=pos, articulated=pos - start_pos,
-                        termination=info["termination"], time_s=round(wall(), 3),
-                    )
-                    row.update({k: losses.get(k, "") for k in LOG_FIELDS if k.startswith("loss_")})
-                    log.writerow(row)
-                    log_file.flush()
-                    bar.set_postfix(R_sk=f"{ret_sk:.0f}", R_sr=f"{ret_sr:.0f}", moved=f"{pos - start_pos:.2f}")
-                    obs, info = self.env.reset(seed=run.seed + self.episode)
-                    start_pos, ret_sk, ret_sr, length = float(info["joint_pos"]), 0.0, 0.0, 0
-                else:
-                    obs = next_obs
-                if self.step % run.checkpoint_every == 0:
-                    self.save(wall())
-                bar.update(1)
-        finally:  # also on Ctrl-C: the run can be resumed from where it stopped
+            with terminate_as_interrupt():
+                while self.step < run.steps:
+                    t = time.perf_counter()
+                    action = self.act(obs)
+                    t_act = time.perf_counter()
+                    env_action = {"force": action["force"], "redundant": action["redundant"]}
+                    next_obs, _, terminated, truncated, info = self.env.step(env_action)
+                    t_sim = time.perf_counter()
+                    self.add(self.transition(obs, action, next_obs, info, terminated, truncated))
+                    self.step += 1
+                    ret_sk += float(info["reward_sk"])
+                    ret_sr += float(info["reward_sr"])
+                    length += 1
+                    if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
+                        try:
+                            losses = self.update_round()
+                        except Exception:
+                            diverged = True  # a learner failed: keep the last checkpoint as it is
+                            raise
+                        bad = sorted(k for k, v in losses.items() if not math.isfinite(v))
+                        if bad:
+                            diverged = True
+                            raise FloatingPointError(
+                                f"non-finite {', '.join(bad)} at env step {self.step}: training stopped; the last "
+                                f"good checkpoint in {out / 'checkpoint'} is kept (check the data for NaN/inf, "
+                                "or lower --lr)"
+                            )
+                    t_learn = time.perf_counter()
+                    self.timing["act_s"] += t_act - t
+                    self.timing["sim_s"] += t_sim - t_act
+                    self.timing["learn_s"] += t_learn - t_sim
+                    if terminated or truncated:
+                        self.episode += 1
+                        pos = float(info["joint_pos"])
+                        row = dict(
+                            episode=self.episode, env_step=self.step, return_sk=ret_sk, return_sr=ret_sr,
+                            length=length, final_joint_pos=pos, articulated=pos - start_pos,
+                            termination=info["termination"], time_s=round(wall(), 3),
+                        )
+                        row.update({k: losses.get(k, "") for k in LOG_FIELDS if k.startswith("loss_")})
+                        log.writerow(row)
+                        log_file.flush()
+                        bar.set_postfix(R_sk=f"{ret_sk:.0f}", R_sr=f"{ret_sr:.0f}", moved=f"{pos - start_pos:.2f}")
+                        obs, info = self.env.reset(seed=run.seed + self.episode)
+                        start_pos, ret_sk, ret_sr, length = float(info["joint_pos"]), 0.0, 0.0, 0
+                    else:
+                        obs = next_obs
+                    if self.step % run.checkpoint_every == 0:
+                        with signals_deferred():
+                            self.save(wall())
+                    bar.update(1)
+        finally:  # also on Ctrl-C and SIGTERM: the run can be resumed from where it stopped
             bar.close()
             log_file.close()
-            if self.step % run.checkpoint_every:
-                self.save(wall())
+            if self._learners is not None:
+                self._learners.shutdown(wait=True)  # an update in flight finishes before the save
+                self._learners = None
+            if self.step % run.checkpoint_every and not diverged:
+                with signals_deferred():  # a second signal waits until the checkpoint is whole
+                    self.save(wall())
             self.env.close()
         summary = self.summary(wall())
         (out / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -548,8 +625,9 @@ class SwRLTrainer:
 
 
 # --- loading for evaluation ----------------------------------------------------------------------
-def load_policy(method: str, checkpoint: str | Path, env: gym.Env) -> SwRLPolicy:
-    """A deterministic evaluation policy for `method` from a `checkpoint/` folder or its run folder.
+def load_policy(method: str, checkpoint: str | Path, env: gym.Env, deterministic: bool = True) -> SwRLPolicy:
+    """An evaluation policy for `method` from a `checkpoint/` folder or its run folder (the actions'
+    mode, or samples with `deterministic=False`).
     `swrl-sr` / `swrl-sk` may also come from a full SwRL checkpoint (its S_R / S_K policy alone)."""
     need = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
     if method not in need:
@@ -575,7 +653,7 @@ def load_policy(method: str, checkpoint: str | Path, env: gym.Env) -> SwRLPolicy
     weights, _ = load_checkpoint(directory, config, expected)
     for n, a in agents.items():
         a.load_state_dict({k[len(n) + 1:]: v for k, v in weights.items() if k.startswith(n + ".")})
-    return SwRLPolicy({n: agents[n] for n in need[method]}, env, deterministic=True)
+    return SwRLPolicy({n: agents[n] for n in need[method]}, env, deterministic=deterministic)
 
 
 # --- CLI -----------------------------------------------------------------------------------------
@@ -583,12 +661,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_dataclass_args(parser, SwRLConfig)
     group = parser.add_argument_group("TQC overrides (default: the preset's values)")
     for field in ("features", "lstm_hidden", "actor_hidden", "critic_hidden", "n_critics", "n_quantiles",
-                  "drop_per_critic", "batch_size", "utd", "lr", "gamma", "tau", "layer_norm"):
+                  "drop_per_critic", "batch_size", "utd", "lr", "gamma", "tau", "layer_norm", "obs_norm",
+                  "obs_norm_min_std"):
         typ = {f.name: f for f in dataclasses.fields(TQCConfig)}[field]
         flag = "--" + field.replace("_", "-")
         if field in ("actor_hidden", "critic_hidden"):
             group.add_argument(flag, type=int, nargs="+", default=None)
-        elif field == "layer_norm":
+        elif field in ("layer_norm", "obs_norm"):
             group.add_argument(flag, action=argparse.BooleanOptionalAction, default=None)
         else:
             group.add_argument(flag, type=type(typ.default), default=None)

@@ -7,6 +7,15 @@ The whole algorithm is in this file:
 - `TQCAgent` builds networks, losses and optimizers from the env's spaces and a `TQCConfig`, and
   exposes `act(obs, deterministic)`, `update(batch) -> metrics` and `state_dict()`.
 
+Two named options beside the plain algorithm (both off by default):
+- `bc_weight`: the actor loss gains `bc_weight * BC` on the rows of the batch flagged offline
+  (`schema.TD_OFFLINE`, set by the mixed sampler): the cross-entropy of the demonstrated index
+  (discrete) or the squared error of the deterministic action against the demonstrated one
+  (continuous), as TD3+BC regularises toward the data. Q alone carries demonstrations to the actor
+  only through value differences, which for SwRL's force choices are small against critic noise.
+- `obs_norm`: the networks standardise each input feature with statistics fitted once
+  (`fit_obs_norm`, from the offline data or the first online steps) and saved with the weights.
+
 Batches are TensorDicts with `obs_key`, `action_key` and, under `next`, `obs_key`, `reward_key`,
 `terminated` (see datasets/schema.py). Only `terminated` stops bootstrapping: a truncated episode
 (time limit) still bootstraps from its next observation.
@@ -26,7 +35,9 @@ from tensordict import TensorDict
 from torch import nn
 
 from swrl_rlpd.datasets import schema
-from swrl_rlpd.learners.networks import CategoricalActor, QuantileCritic, TanhGaussianActor, make_features
+from swrl_rlpd.learners.networks import (
+    CategoricalActor, QuantileCritic, Standardize, TanhGaussianActor, make_features,
+)
 
 
 @dataclasses.dataclass
@@ -39,8 +50,10 @@ class TQCConfig:
     lr: float = dataclasses.field(default=3e-4, metadata={"help": "Adam lr of actor, critic and temperature"})
     batch_size: int = 256
     utd: int = dataclasses.field(default=1, metadata={"help": "critic updates per env step (actor: one)"})
-    features: str = dataclasses.field(default="mlp", metadata={"help": "'mlp' (flattened obs) or 'lstm'"})
-    lstm_hidden: int = 256
+    features: str = dataclasses.field(
+        default="mlp", metadata={"help": "'mlp' (flattened obs), 'lstm' (the paper's), 'gru' or 'conv' (cheaper)"}
+    )
+    lstm_hidden: int = dataclasses.field(default=256, metadata={"help": "width of the lstm/gru/conv features"})
     actor_hidden: tuple[int, ...] = (256, 256)
     critic_hidden: tuple[int, ...] = (512, 512, 512)
     layer_norm: bool = dataclasses.field(default=False, metadata={"help": "LayerNorm in hidden layers (RLPD)"})
@@ -56,6 +69,15 @@ class TQCConfig:
         default=None,
         metadata={"help": "continuous actor: start at mean ~0 with this std (pre-tanh); None: default init"},
     )
+    bc_weight: float = dataclasses.field(
+        default=0.0,
+        metadata={"help": "weight of a behaviour-cloning term in the actor loss on the batch's offline rows "
+                  "(0: the plain RLPD/TQC actor)"},
+    )
+    obs_norm: bool = dataclasses.field(
+        default=False, metadata={"help": "standardise the inputs with per-feature statistics (fit_obs_norm)"}
+    )
+    obs_norm_min_std: float = dataclasses.field(default=0.01, metadata={"help": "floor of the input std"})
     obs_key: str = schema.TD_OBS
     action_key: str = schema.TD_ACTION
     reward_key: str = schema.TD_REWARD
@@ -123,6 +145,7 @@ class _TQCBase(nn.Module):
         self.target_critic = copy.deepcopy(critic).requires_grad_(False)
         self.log_alpha = nn.Parameter(torch.tensor(math.log(config.init_alpha)))
         self.target_entropy = target_entropy
+        self.generator: torch.Generator | None = None  # the update's noise; None: torch's global RNG
 
     @property
     def alpha(self) -> torch.Tensor:
@@ -142,6 +165,13 @@ class _TQCBase(nn.Module):
     def update_target(self) -> None:
         _polyak(self.target_critic, self.critic, self.config.tau)
 
+    def _offline_rows(self, td: TensorDict) -> Optional[torch.Tensor]:
+        """The mask of the batch's offline rows when the BC term applies (and there are any)."""
+        if self.config.bc_weight <= 0 or schema.TD_OFFLINE not in td.keys():
+            return None
+        mask = td[schema.TD_OFFLINE].reshape(-1)
+        return mask if bool(mask.any()) else None
+
 
 class TQCLoss(_TQCBase):
     """Continuous TQC: actions in [-1, 1]^d."""
@@ -150,7 +180,7 @@ class TQCLoss(_TQCBase):
         """The truncated target atoms [B, N*(M-d)] (no gradient)."""
         _, _, reward, not_done, next_obs = self._unpack(td)
         with torch.no_grad():
-            next_action, next_log_prob = self.actor.sample(next_obs)
+            next_action, next_log_prob = self.actor.sample(next_obs, self.generator)
             atoms = truncated_atoms(self.target_critic(next_obs, next_action), self.config.drop_per_critic)
             return reward + self.config.gamma * not_done * (atoms - self.alpha * next_log_prob.unsqueeze(-1))
 
@@ -160,10 +190,15 @@ class TQCLoss(_TQCBase):
 
     def actor_loss(self, td: TensorDict) -> TensorDict:
         obs = td[self.config.obs_key]
-        action, log_prob = self.actor.sample(obs)
+        action, log_prob = self.actor.sample(obs, self.generator)
         q = self._critic_frozen(obs, action).mean(dim=(0, -1))
+        loss = (self.alpha * log_prob - q).mean()
+        offline = self._offline_rows(td)
+        if offline is not None:
+            demo = td[self.config.action_key][offline]
+            loss = loss + self.config.bc_weight * (self.actor.deterministic(obs[offline]) - demo).square().sum(-1).mean()
         return TensorDict(
-            loss_actor=(self.alpha * log_prob - q).mean(),
+            loss_actor=loss,
             loss_alpha=-(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean(),
             entropy=-log_prob.detach().mean(),
         )
@@ -194,8 +229,13 @@ class DiscreteTQCLoss(_TQCBase):
         pi = log_pi.exp()
         q = self._critic_frozen(obs).mean(dim=(0, -1))  # [B, K]
         entropy = -(pi * log_pi).sum(-1)
+        loss = (pi * (self.alpha * log_pi - q)).sum(-1).mean()
+        offline = self._offline_rows(td)
+        if offline is not None:
+            demo = td[self.config.action_key].reshape(-1)[offline].long()
+            loss = loss - self.config.bc_weight * log_pi[offline].gather(-1, demo.unsqueeze(-1)).mean()
         return TensorDict(
-            loss_actor=(pi * (self.alpha * log_pi - q)).sum(-1).mean(),
+            loss_actor=loss,
             loss_alpha=-(self.log_alpha * (self.target_entropy - entropy.detach())).mean(),
             entropy=entropy.detach().mean(),
         )
@@ -234,6 +274,11 @@ class TQCAgent:
         config: TQCConfig = TQCConfig(),
         device: str | torch.device = "cpu",
     ):
+        for name in ("n_critics", "n_quantiles", "batch_size", "utd"):
+            if getattr(config, name) < 1:
+                raise ValueError(f"TQC {name} must be >= 1, got {getattr(config, name)} (--{name.replace('_', '-')})")
+        if config.bc_weight < 0:
+            raise ValueError(f"bc_weight must be >= 0, got {config.bc_weight}")
         if config.drop_per_critic >= config.n_quantiles:
             raise ValueError(
                 f"drop_per_critic={config.drop_per_critic} must be below n_quantiles={config.n_quantiles}"
@@ -278,6 +323,14 @@ class TQCAgent:
             "alpha": torch.optim.Adam([self.loss.log_alpha], **adam),
         }
 
+    def fit_obs_norm(self, frames: torch.Tensor) -> None:
+        """Fit the input statistics of every network (actor, critic, target) on `frames`
+        [N, frame_size]: the per-feature mean and std, the std floored at `obs_norm_min_std`."""
+        frames = frames.reshape(-1, frames.shape[-1]).to(self.device, torch.float32)
+        for module in self.loss.modules():
+            if isinstance(module, Standardize):
+                module.fit(frames, self.config.obs_norm_min_std)
+
     # acting -----------------------------------------------------------------------------------
     @torch.no_grad()
     def act(self, obs, deterministic: bool = False):
@@ -300,6 +353,12 @@ class TQCAgent:
         return (2.0 * (a - self.low) / (self.high - self.low) - 1.0).clamp(-1.0, 1.0)
 
     # learning ---------------------------------------------------------------------------------
+    def use_generator(self, seed: int) -> None:
+        """Draw the update's noise from a generator of this agent's own (seeded): the update then
+        depends only on its batch and this agent's state, whichever thread runs it and whatever
+        else draws random numbers meanwhile (SwRL's policies learn in parallel threads)."""
+        self.loss.generator = torch.Generator(self.device).manual_seed(seed)
+
     def update(self, batch: TensorDict) -> dict[str, float]:
         """`utd` critic steps (one target update each) on consecutive batch_size chunks, then one
         actor and temperature step on the last chunk."""
@@ -332,8 +391,14 @@ class TQCAgent:
         self.loss.load_state_dict(state)
 
     def optimizer_state_dict(self) -> dict:
-        return {name: o.state_dict() for name, o in self.optimizers.items()}
+        """Optimizer states, and the update generator's state where the agent has one."""
+        out = {name: o.state_dict() for name, o in self.optimizers.items()}
+        if self.loss.generator is not None:
+            out["generator"] = self.loss.generator.get_state()
+        return out
 
     def load_optimizer_state_dict(self, state: dict) -> None:
         for name, o in self.optimizers.items():
             o.load_state_dict(state[name])
+        if self.loss.generator is not None and "generator" in state:
+            self.loss.generator.set_state(state["generator"])

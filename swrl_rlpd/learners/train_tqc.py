@@ -3,7 +3,7 @@ with a Box or Discrete action space (online data only), to check the learner on 
 
 The run folder holds `config.json`, `log.csv` (one row per finished episode: step, return, losses),
 `eval.json` (deterministic returns at the end) and `checkpoint/` (written every `checkpoint_every`
-steps and at exit, replay buffer included). `--resume` continues from the checkpoint: the episode
+steps, at exit and on SIGINT/SIGTERM, the replay buffer's rows included, as one atomic unit). `--resume` continues from the checkpoint: the episode
 that was running when it was written is dropped and a new one starts.
 """
 
@@ -13,7 +13,6 @@ import argparse
 import csv
 import dataclasses
 import json
-import shutil
 import time
 from pathlib import Path
 
@@ -26,7 +25,8 @@ from tqdm import tqdm
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
-from swrl_rlpd.learners.checkpoint import load_checkpoint, save_checkpoint
+from swrl_rlpd.interrupts import signals_deferred, terminate_as_interrupt
+from swrl_rlpd.learners.checkpoint import checkpoint_dir, load_checkpoint, load_replay, replay_rows, save_checkpoint
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 LOG_FIELDS = ("step", "episode", "episode_return", "episode_length", "loss_critic", "loss_actor", "entropy", "alpha", "time_s")
@@ -102,13 +102,19 @@ def _run_config(run: TrainTQCConfig, agent: TQCConfig) -> dict:
 
 def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[TQCAgent, dict]:
     """Train (or resume) one run; returns the agent and a summary dict."""
+    for name in ("steps", "buffer_size", "checkpoint_every", "threads"):
+        if getattr(run, name) < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
     out = Path(run.out)
-    ckpt_dir, replay_dir = out / "checkpoint", out / "checkpoint_replay"
-    if ckpt_dir.exists() and not run.resume:
+    ckpt_dir = out / "checkpoint"
+    if checkpoint_dir(ckpt_dir).exists() and not run.resume:
         raise FileExistsError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
-    if run.resume and not ckpt_dir.exists():
+    if run.resume and not checkpoint_dir(ckpt_dir).exists():
         raise FileNotFoundError(f"--resume: no checkpoint in {ckpt_dir}")
-    env = gym.make(run.env)
+    try:
+        env = gym.make(run.env)
+    except gym.error.Error as err:
+        raise ValueError(f"--env {run.env}: {err}") from err
     if not isinstance(env.action_space, (gym.spaces.Box, gym.spaces.Discrete)):
         raise ValueError(
             f"{run.env} has a {type(env.action_space).__name__} action space; `train tqc` handles Box or "
@@ -134,8 +140,9 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
         step, episode, elapsed = state["step"], state["episode"], state["time_s"]
         torch.set_rng_state(state["torch_rng"])
         env.action_space.np_random.bit_generator.state = state["action_space_rng"]
-        if replay_dir.exists():  # absent when the checkpoint was written before the first step
-            buffer.loads(replay_dir)
+        rows = load_replay(ckpt_dir, "online")
+        if rows is not None:
+            buffer.extend(rows)
     out.mkdir(parents=True, exist_ok=True)
     save_config(run, out / "run_config.json")
     save_config(agent_config, out / "agent_config.json")
@@ -149,10 +156,7 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
             "torch_rng": torch.get_rng_state(),
             "action_space_rng": env.action_space.np_random.bit_generator.state,
         }
-        shutil.rmtree(replay_dir, ignore_errors=True)
-        if len(buffer):
-            buffer.dumps(replay_dir)
-        save_checkpoint(ckpt_dir, agent.state_dict(), config, state)
+        save_checkpoint(ckpt_dir, agent.state_dict(), config, state, {"online": replay_rows(buffer)})
 
     log_path = out / "log.csv"
     new_log = not log_path.exists() or not run.resume
@@ -160,41 +164,50 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
     log = csv.DictWriter(log_file, fieldnames=LOG_FIELDS)
     if new_log:
         log.writeheader()
-    batch = agent_config.utd * agent_config.batch_size
     t0 = time.monotonic()
     obs, _ = env.reset(seed=run.seed + episode)
     ep_return, ep_length, metrics = 0.0, 0, {}
     bar = tqdm(total=run.steps, initial=step, disable=run.quiet, desc=f"tqc {run.env}", unit="step")
+    diverged = False
     try:
-        while step < run.steps:
-            action = env.action_space.sample() if step < run.learning_starts else agent.act(obs)
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            buffer.add(_transition(agent, obs, action, reward, next_obs, terminated, truncated))
-            ep_return += float(reward)
-            ep_length += 1
-            step += 1
-            if step > run.learning_starts:
-                metrics = agent.update(replay.sample(batch))
-            if terminated or truncated:
-                episode += 1
-                row = dict(step=step, episode=episode, episode_return=ep_return, episode_length=ep_length)
-                row.update({k: metrics.get(k, "") for k in ("loss_critic", "loss_actor", "entropy", "alpha")})
-                row["time_s"] = round(elapsed + time.monotonic() - t0, 3)
-                log.writerow(row)
-                log_file.flush()
-                bar.set_postfix(ret=f"{ep_return:.1f}")
-                obs, _ = env.reset(seed=run.seed + episode)
-                ep_return, ep_length = 0.0, 0
-            else:
-                obs = next_obs
-            if step % run.checkpoint_every == 0:
-                checkpoint()
-            bar.update(1)
-    finally:  # also on Ctrl-C: the run can be resumed from where it stopped
+        with terminate_as_interrupt():
+            while step < run.steps:
+                action = env.action_space.sample() if step < run.learning_starts else agent.act(obs)
+                next_obs, reward, terminated, truncated, _ = env.step(action)
+                buffer.add(_transition(agent, obs, action, reward, next_obs, terminated, truncated))
+                ep_return += float(reward)
+                ep_length += 1
+                step += 1
+                if step > run.learning_starts:
+                    metrics = agent.update(replay.sample(agent_config.batch_size, chunks=agent_config.utd))
+                    if not all(np.isfinite(list(metrics.values()))):
+                        diverged = True
+                        raise FloatingPointError(
+                            f"non-finite losses {metrics} at step {step}: training stopped; the last good "
+                            f"checkpoint in {ckpt_dir} is kept"
+                        )
+                if terminated or truncated:
+                    episode += 1
+                    row = dict(step=step, episode=episode, episode_return=ep_return, episode_length=ep_length)
+                    row.update({k: metrics.get(k, "") for k in ("loss_critic", "loss_actor", "entropy", "alpha")})
+                    row["time_s"] = round(elapsed + time.monotonic() - t0, 3)
+                    log.writerow(row)
+                    log_file.flush()
+                    bar.set_postfix(ret=f"{ep_return:.1f}")
+                    obs, _ = env.reset(seed=run.seed + episode)
+                    ep_return, ep_length = 0.0, 0
+                else:
+                    obs = next_obs
+                if step % run.checkpoint_every == 0:
+                    with signals_deferred():
+                        checkpoint()
+                bar.update(1)
+    finally:  # also on Ctrl-C and SIGTERM: the run can be resumed from where it stopped
         bar.close()
         log_file.close()
-        if step % run.checkpoint_every:  # not just written by the loop
-            checkpoint()
+        if step % run.checkpoint_every and not diverged:  # not just written by the loop
+            with signals_deferred():  # a second signal waits until the checkpoint is whole
+                checkpoint()
         env.close()
     returns = evaluate(agent, run.env, run.eval_episodes, seed=10_000 + run.seed) if run.eval_episodes else []
     summary = {"step": step, "episodes": episode, "eval_returns": returns,
