@@ -32,13 +32,13 @@ def add_dataclass_args(parser: argparse.ArgumentParser, cls: type, prefix: str =
         help_text = field.metadata.get("help", "") + f" (default: {default})"
         origin = typing.get_origin(typ)
         args = typing.get_args(typ)
-        if origin is typing.Union and type(None) in args:  # Optional[X]
-            inner = next(a for a in args if a is not type(None))
-            parser.add_argument(_flag(dest), dest=dest, type=inner, default=None, help=help_text)
-        elif typ is bool:
+        inner = next((a for a in args if a is not type(None)), None) if origin is typing.Union else None
+        if typ is bool or (inner is bool and type(None) in args):  # bool or Optional[bool]: --x / --no-x
             parser.add_argument(
                 _flag(dest), dest=dest, action=argparse.BooleanOptionalAction, default=None, help=help_text
             )
+        elif origin is typing.Union and type(None) in args:  # Optional[X]
+            parser.add_argument(_flag(dest), dest=dest, type=inner, default=None, help=help_text)
         elif origin in (tuple, list):
             elem = args[0] if args else str
             parser.add_argument(_flag(dest), dest=dest, type=elem, nargs="+", default=None, help=help_text)

@@ -2,7 +2,9 @@
 
 1. Manual demonstrations: the shipped `datasets/handwheel_manual` (collected into the demo folder
    when it is missing);
-2. SwRL training on the handwheel valve (cpu preset, 1:1 offline Manual data), briefly;
+2. SwRL training on the handwheel valve (the best CPU variant, preset `cpu-bc`: the cpu preset plus
+   behaviour cloning on the S_K actor; 1:1 offline Manual data; the two policies in parallel
+   threads), briefly;
 3. evaluation of SwRL and Manual on the same few cases, in parallel workers;
 4. the report (Table I beside the paper's, plots, a snapshot).
 
@@ -34,6 +36,7 @@ class DemoConfig:
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
     dataset: str = dataclasses.field(default=str(SHIPPED_DATASET), metadata={"help": "Manual LeRobot dataset"})
     collect_episodes: int = dataclasses.field(default=4, metadata={"help": "episodes to collect if the dataset is missing"})
+    preset: str = dataclasses.field(default="cpu-bc", metadata={"help": "SwRL preset (see `train swrl --help`)"})
     seed: int = 0
 
 
@@ -61,7 +64,7 @@ def _dataset(config: DemoConfig, out: Path) -> str:
 def run_demo(config: DemoConfig) -> Path:
     # imported here so that `swrl-rlpd --help` does not load torch and MuJoCo
     from swrl_rlpd.envs.cases import evaluation_cases
-    from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method
+    from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, read_results
     from swrl_rlpd.eval.report import build_report
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
 
@@ -71,9 +74,9 @@ def run_demo(config: DemoConfig) -> Path:
     t0 = time.monotonic()
     dataset = _dataset(config, out)
     run = out / "swrl"
-    print(f"[demo] training SwRL for {config.steps} env steps on {ENV} with {dataset} (cpu preset)")
+    print(f"[demo] training SwRL for {config.steps} env steps on {ENV} with {dataset} ({config.preset} preset)")
     train = SwRLConfig(env=ENV, steps=config.steps, out=str(run), dataset=(dataset,), seed=config.seed,
-                       learning_starts=500, checkpoint_every=max(config.steps, 1))
+                       learning_starts=500, checkpoint_every=max(config.steps, 1), preset=config.preset)
     summary = SwRLTrainer("swrl", train, agent_config_for(train.preset)).train()
     print(f"[demo] trained: {summary['env_steps_per_s']:.1f} env steps/s, {summary['sim_fraction']:.0%} in simulation")
     cases = evaluation_cases("handwheel", config.cases, seed=config.seed)
@@ -81,7 +84,9 @@ def run_demo(config: DemoConfig) -> Path:
     result = evaluate_method(run, PolicySpec("swrl", ENV, str(run / "checkpoint")), cases, workers=config.workers)
     report = build_report([run], out / "report")
     s = result["summary"]
-    print(f"[demo] SwRL: {s['articulated_mean']:.1f} deg on average, RMP {s['rmp_mean']:+.1f}% against Manual")
+    manual = read_results(run / "eval" / "handwheel" / "manual")["summary"]
+    print(f"[demo] SwRL: {s['articulated_mean']:.1f} deg on average against Manual's {manual['articulated_mean']:.1f} deg "
+          f"on the same {len(cases)} cases: RMP {s['rmp_mean']:+.1f}%")
     print(f"[demo] done in {time.monotonic() - t0:.0f} s. Outputs:")
     print(f"  report:      {report}")
     print(f"  training:    {run}/config.json, {run}/train_log.csv, {run}/checkpoint/")

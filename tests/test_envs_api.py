@@ -136,3 +136,15 @@ def test_render_rgb_array_or_clear_error():
     out = result.stdout
     assert ("IMAGE (360, 480, 3) uint8 1" in out) or ("ERROR rendering needs an OpenGL backend" in out), result.stderr
     assert ArticulatedEnv("drawer").render() is None  # no render_mode: nothing to draw
+
+
+def test_posture_pull_is_an_env_setting_that_acts():
+    finals = []
+    for kp, kd in ((5.0, 1.0), (0.0, 0.0)):
+        env = ArticulatedEnv("handwheel", config=EnvConfig(randomise=False, posture_kp=kp, posture_kd=kd))
+        env.reset(seed=0)
+        assert (env.controller.config.nullspace_kp, env.controller.config.nullspace_kd) == (kp, kd)
+        for _ in range(30):
+            obs, *_ = env.step({"force": 0, "redundant": np.zeros(env.n_redundant, dtype=np.float32)})
+        finals.append(obs[-1, :7].copy())
+    assert not np.allclose(finals[0], finals[1], atol=1e-6)  # the pull changes the arm's null-space motion

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -90,3 +91,25 @@ def test_bad_method_and_missing_checkpoint_are_refused():
         PolicySpec("ppo", ENV, "x")
     with pytest.raises(ValueError, match="needs a checkpoint"):
         PolicySpec("swrl", ENV)
+
+
+def test_stochastic_evaluation_samples_where_the_deterministic_one_repeats_on_a_stuck_state():
+    import torch
+
+    from swrl_rlpd.learners.swrl import SwRLPolicy, build_agents
+
+    env = gym.make(ENV)
+    torch.manual_seed(0)
+    agents = build_agents(("sk", "sr"), env, agent_config_for("cpu", **TINY), torch.device("cpu"))
+    obs, _ = env.reset(seed=0)  # the window at reset: every frame the same, as on a stuck object
+    stuck = np.tile(obs[-1], (obs.shape[0], 1))
+    deterministic = SwRLPolicy(agents, env, deterministic=True)
+    stochastic = SwRLPolicy(agents, env, deterministic=False)
+    det = [deterministic.act(stuck) for _ in range(40)]
+    sto = [stochastic.act(stuck) for _ in range(40)]
+    assert len({a["force"] for a in det}) == 1 and len({tuple(a["redundant"]) for a in det}) == 1
+    assert len({a["force"] for a in sto}) > 1 and len({tuple(a["redundant"]) for a in sto}) > 1
+    spec = PolicySpec("swrl", ENV, "ckpt", stochastic=True)
+    assert spec.label == "swrl-stochastic" and PolicySpec("swrl", ENV, "ckpt").label == "swrl"
+    with pytest.raises(ValueError, match="--stochastic applies to the RL methods"):
+        PolicySpec("manual", ENV, stochastic=True)

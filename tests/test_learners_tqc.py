@@ -214,3 +214,58 @@ def test_agent_bad_config():
         TQCAgent(gym.spaces.Box(-1, 1, (2,)), gym.spaces.MultiBinary(3))
     with pytest.raises(ValueError, match="features='mlp'"):
         TQCAgent(gym.spaces.Box(-1, 1, (2,)), gym.spaces.Discrete(2), TQCConfig(features="lstm"))
+
+
+def _offline_batch(n: int, obs_dim: int, action, offline: torch.Tensor) -> TensorDict:
+    return TensorDict({
+        "observation": torch.randn(n, obs_dim), "action": action, schema.TD_OFFLINE: offline,
+        "next": {"observation": torch.randn(n, obs_dim), "reward": torch.zeros(n, 1),
+                 "terminated": torch.zeros(n, 1, dtype=torch.bool)},
+    }, [n])
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_bc_weight_adds_the_cloning_term_on_offline_rows_only(discrete):
+    obs_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    space = gym.spaces.Discrete(3) if discrete else gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    n = 32
+    action = torch.randint(0, 3, (n,)) if discrete else torch.rand(n, 2) * 2 - 1
+    offline = torch.arange(n) < n // 2
+    losses = {}
+    batch = _offline_batch(n, 4, action, offline)
+    for weight in (0.0, 2.0):
+        torch.manual_seed(0)
+        agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
+                                                     drop_per_critic=1, batch_size=n, bc_weight=weight))
+        agent.use_generator(0)
+        losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"])
+        if weight:
+            actor = agent.loss.actor
+            obs = batch["observation"][offline]
+            if discrete:
+                bc = nn.functional.cross_entropy(actor(obs), action[offline])
+            else:
+                bc = (actor.deterministic(obs) - action[offline]).square().sum(-1).mean()
+            # the same networks and noise: the difference is exactly weight * BC on the offline half
+            assert losses[weight] - losses[0.0] == pytest.approx(weight * float(bc), rel=1e-4)
+            no_offline = batch.clone()
+            no_offline[schema.TD_OFFLINE] = torch.zeros(n, dtype=torch.bool)
+            agent.use_generator(0)
+            assert float(agent.loss.actor_loss(no_offline)["loss_actor"]) == pytest.approx(losses[0.0], rel=1e-5)
+
+
+def test_obs_norm_fits_every_network_and_is_saved():
+    obs_space = gym.spaces.Box(-10.0, 10.0, (10, 3), dtype=np.float32)
+    agent = TQCAgent(obs_space, gym.spaces.Discrete(2), TQCConfig(features="lstm", lstm_hidden=4, actor_hidden=(4,),
+                                                                   critic_hidden=(4,), n_critics=2, n_quantiles=3,
+                                                                   drop_per_critic=1, obs_norm=True))
+    frames = torch.tensor([[1.0, 5.0, 2.0], [3.0, 5.0, 6.0]])
+    agent.fit_obs_norm(frames)
+    state = agent.state_dict()
+    means = [k for k in state if k.endswith("norm.mean")]
+    assert len(means) == 3  # actor, critic, target critic
+    for k in means:
+        assert torch.equal(state[k], torch.tensor([2.0, 5.0, 4.0]))
+        assert torch.allclose(state[k.replace("mean", "std")], torch.tensor([1.0, 0.01, 2.0]))  # floored
+    with pytest.raises(ValueError, match="non-finite"):
+        agent.fit_obs_norm(torch.tensor([[float("nan"), 0.0, 0.0]]))

@@ -103,3 +103,18 @@ def test_online_buffer_memmap_above_threshold(tmp_path):
     assert type(small.storage).__name__ == "LazyTensorStorage"
     with pytest.raises(ValueError, match="capacity"):
         replay.online_buffer(0)
+
+
+def test_mixed_sampler_flags_offline_rows_and_keeps_the_ratio_per_chunk(dataset, env, tmp_path):
+    offline = replay.offline_buffer([dataset], env.observation_space, env.action_space)
+    online = replay.online_buffer(1000)
+    online.extend(replay.load_lerobot_transitions(
+        make_dataset(tmp_path / "online", episodes=2, length=10, marker=0.0, seed=1), env.observation_space, env.action_space
+    ))
+    sample = replay.MixedReplay(online, offline, 0.5).sample(16, chunks=3)  # a UTD-3 update's batch
+    assert sample.batch_size == torch.Size([48])
+    flags = sample[schema.TD_OFFLINE]
+    assert torch.equal(flags, (sample["next", schema.TD_REWARD] == 1.0).reshape(-1))  # the flag marks the offline rows
+    for chunk in sample.split(16):  # every critic step of the update sees the exact 1:1 split
+        assert int(chunk[schema.TD_OFFLINE].sum()) == 8
+    assert not replay.MixedReplay(online, None, 0.0).sample(8)[schema.TD_OFFLINE].any()

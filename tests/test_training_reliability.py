@@ -160,3 +160,16 @@ def test_bad_training_input_is_a_one_line_error(tmp_path, capsys, argv, message)
     assert main([*argv, "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+def test_optional_bool_flags_parse_as_booleans():
+    import argparse
+
+    from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
+    from swrl_rlpd.eval.compare import CompareConfig
+
+    parser = argparse.ArgumentParser()
+    add_dataclass_args(parser, CompareConfig)
+    assert dataclass_from_args(CompareConfig, parser.parse_args(["--no-parallel-learners"])).parallel_learners is False
+    assert dataclass_from_args(CompareConfig, parser.parse_args(["--parallel-learners"])).parallel_learners is True
+    assert dataclass_from_args(CompareConfig, parser.parse_args([])).parallel_learners is None

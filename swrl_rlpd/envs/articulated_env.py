@@ -20,7 +20,7 @@ import numpy as np
 
 from swrl_rlpd.envs import observation as obs_layout
 from swrl_rlpd.envs.cases import default_case, make_case, sample_case
-from swrl_rlpd.envs.controller.interface import STATE_SIZE, SimulationDiverged
+from swrl_rlpd.envs.controller.interface import STATE_SIZE, ControllerConfig, SimulationDiverged
 from swrl_rlpd.envs.grasp import choose_grasp, solve_ik, usable_start
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
@@ -64,6 +64,12 @@ class EnvConfig:
     # motion gains on the Lambda-weighted error (the authors' Kp 400, Kd 40)
     kp: float = 400.0
     kd: float = 40.0
+    # Joint-space posture pull toward the middle of the joint ranges, applied only in the null space
+    # of the task (so it never fights the S_K force or the S_G/S_R motion): it keeps the 7th DoF
+    # from drifting toward a joint limit. Every method, Manual included, runs with it; the authors'
+    # code has none (0, 0 turns it off).
+    posture_kp: float = 5.0
+    posture_kd: float = 1.0
     policy_ticks: int = 10  # 1 kHz ticks per policy step
     # rewards and terminations
     k1: float = 1.0
@@ -205,7 +211,9 @@ class ArticulatedEnv(gym.Env):
         mujoco.mj_forward(m, d)
         grasp_quat = np.zeros(4)
         mujoco.mju_mat2Quat(grasp_quat, rot.reshape(9))
-        self.controller = ctrl = self._controller_cls(m, d)
+        self.controller = ctrl = self._controller_cls(
+            m, d, ControllerConfig(nullspace_kp=cfg.posture_kp, nullspace_kd=cfg.posture_kd)
+        )
         ctrl.set_contact_classes(contact_classes(self.scene.robot_geom, self.scene.finger_geom, self.scene.object_geom))
         ctrl.set_object_frame(self.frame_pos, self.frame_rot)
         ctrl.set_gains(self._kp, self._kd)

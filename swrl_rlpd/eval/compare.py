@@ -64,6 +64,11 @@ class CompareConfig:
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
     seed: int = 0
     bc_epochs: int = dataclasses.field(default=60, metadata={"help": "BC training epochs"})
+    parallel_learners: Optional[bool] = dataclasses.field(
+        default=None,
+        metadata={"help": "SwRL's two policies update in two threads (default: when --jobs is 1, so the "
+                  "threads do not compete with other training runs for the cores)"},
+    )
 
     def __post_init__(self):
         unknown = [o for o in self.objects if o not in OBJECT_ENVS]
@@ -127,6 +132,7 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
     train = SwRLConfig(
         env=OBJECT_ENVS[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
+        parallel_learners=config.jobs == 1 if config.parallel_learners is None else config.parallel_learners,
     )
     summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}

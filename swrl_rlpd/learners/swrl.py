@@ -106,6 +106,11 @@ PRESETS: dict[str, dict] = {
         updates_per_round=2,
     ),
 }
+# The named learner variant that makes the offline data count (issue: the force policy): the cpu
+# preset plus a behaviour-cloning term on the S_K actor's offline rows (TQCConfig.bc_weight). Q
+# alone carries the Manual force choices to the actor only through value differences that are
+# small against critic noise at this budget; the S_R policy keeps the plain TQC actor.
+PRESETS["cpu-bc"] = {**PRESETS["cpu"], "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=1.0)}}
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
 
@@ -124,7 +129,9 @@ class SwRLConfig:
     offline_ratio_sr: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "offline share of S_R batches (default as for S_K)"}
     )
-    preset: str = dataclasses.field(default="cpu", metadata={"help": "'cpu' or 'paper' (network sizes, cadence)"})
+    preset: str = dataclasses.field(
+        default="cpu", metadata={"help": "'cpu', 'cpu-bc' (cpu + S_K behaviour cloning) or 'paper' (sizes, cadence)"}
+    )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
     )
@@ -188,15 +195,17 @@ def resolve_device(name: str) -> torch.device:
 def policy_overrides(run: SwRLConfig) -> dict[str, dict]:
     """Per-policy TQC fields: the preset's, then the --sk-* / --sr-* flags given. The vanilla
     baseline's one continuous policy ("joint") gets the S_R policy's, so that it explores the S_R
-    accelerations as SwRL's S_R policy does (equal baselines)."""
+    accelerations as SwRL's S_R policy does, and the S_K policy's behaviour-cloning weight (equal
+    baselines)."""
     out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
     for name in ("sk", "sr"):
         for field in POLICY_FIELDS:
             value = getattr(run, f"{name}_{field}", None)
             if value is not None:
                 out.setdefault(name, {})[field] = value
-    if "sr" in out:
-        out.setdefault("joint", dict(out["sr"]))
+    joint = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
+    if joint:
+        out.setdefault("joint", joint)
     return out
 
 

@@ -51,9 +51,9 @@ class TQCConfig:
     batch_size: int = 256
     utd: int = dataclasses.field(default=1, metadata={"help": "critic updates per env step (actor: one)"})
     features: str = dataclasses.field(
-        default="mlp", metadata={"help": "'mlp' (flattened obs), 'lstm' (the paper's), 'gru' or 'conv' (cheaper)"}
+        default="mlp", metadata={"help": "'mlp' (flattened obs) or 'lstm' (the paper's)"}
     )
-    lstm_hidden: int = dataclasses.field(default=256, metadata={"help": "width of the lstm/gru/conv features"})
+    lstm_hidden: int = dataclasses.field(default=256, metadata={"help": "width of the LSTM features"})
     actor_hidden: tuple[int, ...] = (256, 256)
     critic_hidden: tuple[int, ...] = (512, 512, 512)
     layer_norm: bool = dataclasses.field(default=False, metadata={"help": "LayerNorm in hidden layers (RLPD)"})
