@@ -57,7 +57,7 @@ def test_resume_appends_without_rewriting_old_episodes(tmp_path):
     _collect(out, episodes=2)
     before = lerobot_io.read_frames(out)
     old_files = {p: p.read_bytes() for p in lerobot_io.data_files(out)}
-    result = _collect(out, episodes=3, resume=True)
+    result = _collect(out, episodes=5, resume=True)  # --episodes is the total with --resume
     assert result.total_episodes == 5 and result.episodes_written == 3
     after = lerobot_io.read_frames(out)
     for path, content in old_files.items():
@@ -132,7 +132,7 @@ def test_sigint_to_collect_subprocess_leaves_loadable_dataset_and_resume_adds(tm
     kept = LeRobotDataset("local/ds", root=out).num_episodes
     assert 2 <= kept < 200
     resumed = subprocess.run(
-        [*cmd, "--env", ENV, "--episodes", "2", "--resume"], env=env, capture_output=True, text=True, timeout=120
+        [*cmd, "--env", ENV, "--episodes", str(kept + 2), "--resume"], env=env, capture_output=True, text=True, timeout=120
     )
     assert resumed.returncode == 0, resumed.stderr
     assert LeRobotDataset("local/ds", root=out).num_episodes == kept + 2

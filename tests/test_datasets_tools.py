@@ -136,7 +136,9 @@ def test_hdf5_round_trip_is_lossless(dataset, tmp_path):
 
 
 def test_merge_concatenates_episodes(dataset, tmp_path):
-    assert merge_datasets([dataset, dataset], tmp_path / "merged") == 6
+    second = tmp_path / "second"
+    shutil.copytree(dataset, second)  # the same folder twice would duplicate episodes and is refused
+    assert merge_datasets([dataset, second], tmp_path / "merged") == 6
     merged = LeRobotDataset("local/merged", root=tmp_path / "merged")
     assert merged.num_episodes == 6 and merged.num_frames == 240
     assert validate_dataset(tmp_path / "merged") == []
@@ -182,3 +184,18 @@ def test_validate_reports_missing_episode_metadata(copy):
     assert validate_dataset(copy) == [
         "meta/episodes holds no episode metadata (the dataset was never finalized)"
     ]
+
+
+def test_validate_reports_a_stored_width_other_than_declared_and_a_missing_stats_file(copy):
+    def narrow(table):
+        i = table.column_names.index(schema.ACTION_REDUNDANT)
+        first = [row[:1] for row in table.column(i).to_pylist()]  # 1 value per frame where 2 are declared
+        return table.set_column(i, schema.ACTION_REDUNDANT, pa.array(first, type=pa.list_(pa.float32())))
+
+    _rewrite_data(copy, narrow)
+    assert validate_dataset(copy) == [
+        "data/chunk-000/file-000.parquet: column 'action.redundant' stores 1 values per frame, the dataset "
+        "declares shape (2,) (2)"
+    ]
+    (copy / "meta" / "stats.json").unlink()
+    assert any(p.startswith("meta/stats.json is missing") for p in validate_dataset(copy))

@@ -31,7 +31,11 @@ from swrl_rlpd.interrupts import signals_deferred
 @dataclass
 class CollectConfig:
     env: str = field(default="swrl_rlpd/HandwheelValve-v0", metadata={"help": "Gymnasium env id"})
-    episodes: int = field(default=10, metadata={"help": "episodes to collect (added, with --resume)"})
+    episodes: int = field(
+        default=10,
+        metadata={"help": "episodes the dataset should hold (with --resume: in total, so re-running an "
+                  "interrupted command completes it)"},
+    )
     out: str = field(default="datasets/handwheel_manual", metadata={"help": "dataset folder"})
     seed: int = field(default=0, metadata={"help": "episode i of the dataset is reset with seed+i"})
     workers: int = field(default=1, metadata={"help": "processes running episodes (one env each)"})
@@ -190,7 +194,9 @@ def collect_episodes(
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
     root = Path(config.out)
-    resuming = config.resume and lerobot_io.is_nonempty_dir(root)
+    if config.resume and not lerobot_io.is_nonempty_dir(root):
+        raise FileNotFoundError(f"--resume: {root} holds no dataset to resume; drop --resume to start a new one")
+    resuming = config.resume
     if lerobot_io.is_nonempty_dir(root) and not config.resume:
         raise FileExistsError(
             f"{root} already holds files; pass --resume to append episodes to it, or choose a new --out"
@@ -220,14 +226,22 @@ def collect_episodes(
                 f"`swrl-rlpd dataset repair {root}` rebuilds it from what survived, "
                 f"`swrl-rlpd dataset validate {root}` lists what is wrong"
             ) from err
+        recorded = lerobot_io.read_collection_meta(root).get("object_name")
+        if recorded and recorded != object_name:
+            env.close()
+            raise ValueError(
+                f"--resume: {root} holds {recorded} episodes, but --env {config.env} is the {object_name}; "
+                "resume it with the env it was collected with"
+            )
         _check_resume_features(root, lerobot_io.user_features(dataset.features), features)
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
     first = dataset.meta.total_episodes
-    seeds = [config.seed + first + i for i in range(config.episodes)]
+    wanted = max(config.episodes - first, 0)  # with --resume, --episodes is the total
+    seeds = [config.seed + first + i for i in range(wanted)]
 
     written, frames, angles, stopped_by, failure = 0, 0, [], None, None
-    bar = tqdm(total=config.episodes, unit="ep", desc=f"collect {object_name}", disable=not progress)
+    bar = tqdm(total=wanted, unit="ep", desc=f"collect {object_name}", disable=not progress)
     try:
         with contextlib.ExitStack() as stack, _SignalGuard() as guard:
             episodes = _episode_stream(config, env, env_kwargs, policy_factory, seeds, stack)
@@ -294,6 +308,7 @@ def _record_collection(root: Path, config: CollectConfig, base, policy_factory, 
         case_keys=list(base.case_keys),
         controller=f"{policy_factory.__module__}.{policy_factory.__qualname__}",
     )
-    meta["commands"] = list(meta.get("commands", [])) + [command_line(config)]
+    # the command, and what it actually wrote (a stopped run writes fewer episodes than it asked for)
+    meta["commands"] = list(meta.get("commands", [])) + [f"{command_line(config)}  # wrote {len(seeds)} episodes"]
     meta["seeds"] = list(meta.get("seeds", [])) + [int(s) for s in seeds]
     lerobot_io.write_collection_meta(root, meta)

@@ -54,6 +54,8 @@ def export_hdf5(root: str | Path, out: str | Path) -> int:
     import h5py
 
     root, out = Path(root), Path(out)
+    if out.exists():
+        raise FileExistsError(f"{out} already exists: export-hdf5 does not overwrite; remove it or choose another file")
     info = lerobot_io.read_info(root)
     features = lerobot_io.user_features(info["features"])
     missing = sorted((set(PATHS) | {schema.ACTION_FORCE, schema.ACTION_REDUNDANT}) - set(features))
@@ -103,6 +105,10 @@ def import_hdf5(h5_path: str | Path, root: str | Path) -> int:
     import h5py
 
     h5_path = Path(h5_path)
+    if not h5_path.is_file():
+        raise FileNotFoundError(f"{h5_path} does not exist")
+    if not h5py.is_hdf5(h5_path):
+        raise ValueError(f"{h5_path} is not an HDF5 file; import-hdf5 reads files written by `swrl-rlpd dataset export-hdf5`")
     with h5py.File(h5_path, "r") as f:
         if "data" not in f or "features" not in f["data"].attrs:
             raise ValueError(

@@ -22,7 +22,18 @@ def merge_datasets(sources: list[str | Path], out: str | Path) -> int:
         raise ValueError("merge needs at least two source datasets")
     if lerobot_io.is_nonempty_dir(out):
         raise FileExistsError(f"{out} exists and is not empty; merge into a new folder")
+    resolved = [s.resolve() for s in sources]
+    repeated = sorted({str(s) for s, r in zip(sources, resolved) if resolved.count(r) > 1})
+    if repeated:
+        raise ValueError(f"merge got the same dataset more than once ({', '.join(repeated)}): its episodes would be duplicated")
     infos = [lerobot_io.read_info(s) for s in sources]
+    objects = {str(s): lerobot_io.read_collection_meta(s).get("object_name") for s in sources}
+    if len({o for o in objects.values() if o}) > 1:
+        raise ValueError(
+            "merge refuses datasets of different objects: "
+            + ", ".join(f"{s} ({o})" for s, o in objects.items())
+            + "; a dataset holds one object's task"
+        )
     first = lerobot_io.user_features(infos[0]["features"])
     for source, info in zip(sources[1:], infos[1:]):
         other = lerobot_io.user_features(info["features"])

@@ -2,7 +2,7 @@
 
 Checks, each reported as one readable line naming the file, feature, episode or frame:
 metadata (format v3.0, fps), features against `schema.lerobot_features` (names, dtypes, shapes),
-every data file readable with the declared column types, no NaN or inf, totals and episode
+every data file readable with the declared column types and widths, meta/stats.json present, no NaN or inf, totals and episode
 boundaries consistent with meta/episodes, frame indices and timestamps monotonic at 1/fps, and done
 flags consistent (done = terminated or truncated, set on the last frame of every episode only).
 """
@@ -81,6 +81,14 @@ def _read_data_files(root: Path, features: dict) -> tuple[list, list[str]]:
             want = pa.from_numpy_dtype(np.dtype(ft["dtype"]))
             if got != want:
                 problems.append(f"{rel}: column {name!r} is stored as {got}, the dataset declares {want}")
+            width = int(np.prod(ft["shape"]))
+            stored = lerobot_io.column_to_numpy(table.column(name))
+            stored_width = stored.shape[1] if stored.ndim == 2 else 1
+            if len(stored) and stored_width != width:
+                problems.append(
+                    f"{rel}: column {name!r} stores {stored_width} values per frame, the dataset declares "
+                    f"shape {tuple(ft['shape'])} ({width})"
+                )
         tables.append(table)
     return tables, problems
 
@@ -182,6 +190,8 @@ def validate_dataset(root: str | Path) -> list[str]:
     if info.get("fps") != lerobot_io.FPS:
         problems.append(f"fps {info.get('fps')}, swrl_rlpd datasets are recorded at {lerobot_io.FPS}")
     features = info.get("features", {})
+    if not (root / "meta" / "stats.json").is_file():
+        problems.append("meta/stats.json is missing (lerobot's normalisation statistics, written by finalize)")
     problems += check_features(features)
     tables, file_problems = _read_data_files(root, features)
     problems += file_problems

@@ -75,7 +75,7 @@ def make_policy(spec: PolicySpec, env: gym.Env):
     if spec.method == "bc":
         from swrl_rlpd.learners.bc import BCPolicy
 
-        return BCPolicy.load(spec.checkpoint)
+        return BCPolicy.load(spec.checkpoint, object_name(env))
     from swrl_rlpd.learners.swrl import load_policy
 
     return load_policy(spec.method, spec.checkpoint, env, deterministic=not spec.stochastic)

@@ -42,6 +42,7 @@ from tqdm import trange
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, dataset_spaces, load_many
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
 from swrl_rlpd.learners.networks import LSTMFeatures, Standardize, mlp
@@ -155,8 +156,10 @@ def _plot(rows: list[dict], path: Path) -> None:
 
 
 def _net_config(config: BCConfig, obs_space: gym.spaces.Box, action_space: gym.spaces.Dict) -> dict:
+    objects = sorted({read_collection_meta(root).get("object_name") or "?" for root in config.dataset})
     return {
         "bc": dataclasses.asdict(config),
+        "object": objects[0] if len(objects) == 1 else None,
         "obs_shape": list(obs_space.shape),
         "n_force": int(action_space["force"].n),
         "n_redundant": int(action_space["redundant"].shape[0]),
@@ -232,7 +235,8 @@ class BCPolicy:
         self.net = net.eval()
 
     @classmethod
-    def load(cls, run_or_checkpoint: str | Path) -> "BCPolicy":
+    def load(cls, run_or_checkpoint: str | Path, object_name: str | None = None) -> "BCPolicy":
+        """The policy of a BC run; with `object_name`, one trained on another object is refused."""
         directory = Path(run_or_checkpoint)
         if (directory / "checkpoint").is_dir():
             directory = directory / "checkpoint"
@@ -241,6 +245,11 @@ class BCPolicy:
         meta = json.loads((directory / CONFIG).read_text())
         if "bc" not in meta:
             raise ValueError(f"{directory} is not a BC checkpoint (its config has no 'bc' section)")
+        if object_name and meta.get("object") not in (None, "?", object_name):
+            raise ValueError(
+                f"BC checkpoint {directory} was trained on {meta['object']} data, not the {object_name}: "
+                "evaluate it with the env of its dataset"
+            )
         bc = meta["bc"]
         net = BCNet(tuple(meta["obs_shape"]), meta["n_force"], meta["n_redundant"], bc["lstm_hidden"], tuple(bc["hidden"]))
         weights, _ = load_checkpoint(directory, meta, net.state_dict())

@@ -63,6 +63,7 @@ import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
@@ -388,6 +389,13 @@ class SwRLTrainer:
                 "an offline ratio above 0 needs Manual data: pass --dataset datasets/<name> "
                 "or set --offline-ratio-sk 0 --offline-ratio-sr 0"
             )
+        for root in self.datasets:
+            recorded = read_collection_meta(root).get("object_name")
+            if recorded and recorded != self.object_name:
+                raise ValueError(
+                    f"--dataset {root} holds {recorded} episodes, but --env {self.run.env} is the {self.object_name}: "
+                    f"offline data must come from the env it is mixed into (datasets/{self.object_name}_manual)"
+                )
         data = load_many(self.datasets, self.env.observation_space, self.env.action_space)
         if "joint" in self.names:
             force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
@@ -647,6 +655,12 @@ def load_policy(method: str, checkpoint: str | Path, env: gym.Env, deterministic
     if not (directory / CONFIG).is_file():
         raise FileNotFoundError(f"no SwRL checkpoint in {checkpoint} (train one with `swrl-rlpd train {method}`)")
     config = json.loads((directory / CONFIG).read_text())
+    env_object = str(env.unwrapped.object_name)
+    if config.get("object") not in (None, env_object):
+        raise ValueError(
+            f"checkpoint {directory} was trained on the {config['object']}, not the {env_object}: "
+            "evaluate it with the env it was trained on"
+        )
     have = tuple(config["policies"])
     missing = [n for n in need[method] if n not in have]
     if missing:
