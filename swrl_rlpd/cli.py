@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, FileExistsError, FloatingPointError) as err:
+    except (ValueError, FileNotFoundError, FileExistsError, FloatingPointError, ConnectionError) as err:
         print(f"swrl-rlpd {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as stop:

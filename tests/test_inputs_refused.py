@@ -59,3 +59,27 @@ def test_hdf5_export_never_overwrites_and_import_names_a_non_hdf5_file(tmp_path)
     with pytest.raises(ValueError, match="out.h5 is not an HDF5 file"):
         import_hdf5(target, tmp_path / "new")
     assert not (tmp_path / "new").exists()
+
+
+def test_eval_and_publish_bad_input_are_one_line_errors(tmp_path, capsys, monkeypatch):
+    from swrl_rlpd.cli import main
+
+    a_file = tmp_path / "run.txt"
+    a_file.write_text("x")
+    assert main(["eval", "--run", str(a_file), "--method", "manual"]) == 2
+    assert "is a file: give a run folder" in capsys.readouterr().err
+    broken = tmp_path / "cases.json"
+    broken.write_text("{not json")
+    assert main(["eval", "--run", str(tmp_path / "r"), "--method", "manual", "--cases", str(broken)]) == 2
+    err = capsys.readouterr().err
+    assert str(broken) in err and "not valid JSON" in err
+    monkeypatch.setenv("HF_HUB_OFFLINE", "1")
+    assert main(["dataset", "publish", str(DATASETS / "drawer_manual"), "--repo-id", "me/drawer"]) == 2
+    assert "needs the network, but HF_HUB_OFFLINE is set" in capsys.readouterr().err
+
+
+def test_collection_metadata_keeps_no_absolute_local_path(tmp_path):
+    out = tmp_path / "deep" / "drawer_one"
+    collect_episodes(CollectConfig(env="swrl_rlpd/Drawer-v0", episodes=1, out=str(out)), progress=False)
+    meta = (out / "meta" / "swrl_rlpd.json").read_text()
+    assert str(tmp_path) not in meta and "--out drawer_one" in meta

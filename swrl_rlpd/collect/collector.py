@@ -291,7 +291,7 @@ def collect_episodes(
 def command_line(config: CollectConfig) -> str:
     """The `swrl-rlpd collect` command that reproduces one collection run."""
     return (
-        f"swrl-rlpd collect --env {config.env} --episodes {config.episodes} --out {config.out} "
+        f"swrl-rlpd collect --env {config.env} --episodes {config.episodes} --out {lerobot_io.portable_path(config.out)} "
         f"--seed {config.seed} --workers {config.workers}" + (" --resume" if config.resume else "")
     )
 

@@ -58,6 +58,14 @@ def quiet() -> None:
     warnings.filterwarnings("ignore", message="Converting input from bool", category=RuntimeWarning)
 
 
+def portable_path(path: str | Path) -> str:
+    """A path as dataset metadata stores it: relative paths as given, absolute ones by their folder
+    name alone, so that no local directory layout (user names, home folders) goes into published
+    metadata."""
+    path = Path(path)
+    return path.name if path.is_absolute() else str(path)
+
+
 def is_nonempty_dir(path: str | Path) -> bool:
     path = Path(path)
     return path.is_dir() and any(path.iterdir())

@@ -58,6 +58,6 @@ def merge_datasets(sources: list[str | Path], out: str | Path) -> int:
     merged = {k: v for k, v in metas[0].items() if all(m.get(k) == v for m in metas)}
     merged.pop("commands", None)
     merged.pop("seeds", None)
-    merged["merged_from"] = [{"path": str(s), **m} for s, m in zip(sources, metas)]
+    merged["merged_from"] = [{"path": lerobot_io.portable_path(s), **m} for s, m in zip(sources, metas)]
     lerobot_io.write_collection_meta(out, merged)
     return int(lerobot_io.read_info(out)["total_episodes"])

@@ -84,8 +84,18 @@ def publish(
         return plan
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
+    import os
+
+    if os.environ.get("HF_HUB_OFFLINE", "0") not in ("", "0"):
+        raise ConnectionError("publish needs the network, but HF_HUB_OFFLINE is set: unset it (or use --dry-run)")
     dataset = LeRobotDataset(repo_id, root=root)
-    dataset.push_to_hub(
-        tags=TAGS, license=license, private=private, dataset_description=card_description(root)
-    )
+    try:
+        dataset.push_to_hub(
+            tags=TAGS, license=license, private=private, dataset_description=card_description(root)
+        )
+    except Exception as err:  # noqa: BLE001 - the Hub client fails in many ways; one line says which
+        raise ConnectionError(
+            f"pushing {root} to {repo_id} failed ({type(err).__name__}: {err}); check the network and "
+            "`huggingface-cli login`"
+        ) from err
     return plan

@@ -133,7 +133,10 @@ def save_cases(path: str | Path, object_name: str, cases: list[dict]) -> None:
 
 def load_cases(path: str | Path, object_name: str | None = None) -> list[dict]:
     """The cases saved by `save_cases`; `object_name`, if given, must match the file's."""
-    data = json.loads(Path(path).read_text())
+    try:
+        data = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not valid JSON ({err}); it should be a cases.json written by `swrl-rlpd eval`") from err
     if not isinstance(data, dict) or "object" not in data or "cases" not in data:
         raise ValueError(f"{path} is not a case file (expected {{'object': ..., 'cases': [...]}})")
     if object_name is not None and data["object"] != object_name:

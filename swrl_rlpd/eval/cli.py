@@ -38,7 +38,12 @@ def default_checkpoint(run: Path, method: str) -> str | None:
 
 def _run(args: argparse.Namespace) -> int:
     run = Path(args.run)
-    probe = gym.make(args.env)
+    if run.exists() and not run.is_dir():
+        raise ValueError(f"--run {run} is a file: give a run folder (results go to RUN/eval/<object>/<method>/)")
+    try:
+        probe = gym.make(args.env)
+    except gym.error.Error as err:
+        raise ValueError(f"--env {args.env}: {err}") from err
     name = object_name(probe)
     probe.close()
     cases = parse_cases(args.cases, name, args.case_seed)
