@@ -66,7 +66,8 @@ def run_demo(config: DemoConfig) -> Path:
     from swrl_rlpd.envs.cases import evaluation_cases
     from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, read_results
     from swrl_rlpd.eval.report import build_report
-    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+    from swrl_rlpd.learners.presets import agent_config_for
+    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
     out = Path(config.out)
     _prepare_out(out)

@@ -13,7 +13,8 @@ from swrl_rlpd.envs.cases import PAPER_CASE_COUNTS, evaluation_cases
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
 from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method, read_results
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+from swrl_rlpd.learners.presets import agent_config_for
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
@@ -96,7 +97,7 @@ def test_bad_method_and_missing_checkpoint_are_refused():
 def test_stochastic_evaluation_samples_where_the_deterministic_one_repeats_on_a_stuck_state():
     import torch
 
-    from swrl_rlpd.learners.swrl import SwRLPolicy, build_agents
+    from swrl_rlpd.learners.swrl_policy import SwRLPolicy, build_agents
 
     env = gym.make(ENV)
     torch.manual_seed(0)

@@ -12,7 +12,9 @@ import pytest
 from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.datasets.hdf5 import export_hdf5, import_hdf5
 from swrl_rlpd.datasets.merge import merge_datasets
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for, load_policy
+from swrl_rlpd.learners.presets import agent_config_for
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl_policy import load_policy
 
 DATASETS = Path(__file__).resolve().parents[1] / "datasets"
 TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)

@@ -64,7 +64,7 @@ def test_same_seed_same_run_and_resume_continues_it(tmp_path):
         assert torch.equal(value, weights["c"][key]), key
     assert _log(tmp_path / "a") == _log(tmp_path / "b") == _log(tmp_path / "c")
     assert [int(r["step"]) for r in _log(tmp_path / "c")] == [200, 400]
-    other_seed = train(_tiny_run(tmp_path / "d", 400, seed=1), TINY)
+    train(_tiny_run(tmp_path / "d", 400, seed=1), TINY)
     assert _log(tmp_path / "d") != _log(tmp_path / "a")
 
 

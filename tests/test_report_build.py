@@ -6,7 +6,8 @@ from swrl_rlpd.envs.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method
 from swrl_rlpd.eval.paper_table import METHOD_TITLES, OBJECT_TITLES, PAPER_TABLE_I
 from swrl_rlpd.eval.report import build_report
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+from swrl_rlpd.learners.presets import agent_config_for
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)

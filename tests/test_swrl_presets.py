@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from swrl_rlpd.learners.swrl import PRESETS, SwRLConfig, SwRLTrainer, agent_config_for, policy_overrides
+from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"

@@ -21,7 +21,8 @@ import torch
 
 from swrl_rlpd.datasets.replay import load_lerobot_transitions
 from swrl_rlpd.learners.checkpoint import REPLAY_PREFIX
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+from swrl_rlpd.learners.presets import agent_config_for
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 ROOT = Path(__file__).resolve().parents[1]

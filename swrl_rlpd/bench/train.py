@@ -17,7 +17,8 @@ from pathlib import Path
 
 
 def _measure(steps: int, parallel: bool) -> tuple[dict, object]:
-    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+    from swrl_rlpd.learners.presets import agent_config_for
+    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
     with tempfile.TemporaryDirectory() as tmp:
         config = SwRLConfig(

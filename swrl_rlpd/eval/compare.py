@@ -121,7 +121,8 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
             epochs=config.bc_epochs, seed=config.seed, quiet=True,
         ))
         return method, object_name, metrics
-    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, agent_config_for
+    from swrl_rlpd.learners.presets import agent_config_for
+    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
     resume = (run / "checkpoint").is_dir()
     offline = {}

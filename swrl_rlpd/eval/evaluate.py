@@ -76,7 +76,7 @@ def make_policy(spec: PolicySpec, env: gym.Env):
         from swrl_rlpd.learners.bc import BCPolicy
 
         return BCPolicy.load(spec.checkpoint, object_name(env))
-    from swrl_rlpd.learners.swrl import load_policy
+    from swrl_rlpd.learners.swrl_policy import load_policy
 
     return load_policy(spec.method, spec.checkpoint, env, deterministic=not spec.stochastic)
 

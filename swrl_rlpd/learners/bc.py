@@ -46,7 +46,7 @@ from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, dataset_spaces, load_many
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, save_checkpoint
 from swrl_rlpd.learners.networks import LSTMFeatures, Standardize, mlp
-from swrl_rlpd.learners.train_tqc import THREADS_HELP, resolve_device
+from swrl_rlpd.learners.offpolicy import THREADS_HELP, resolve_device
 
 LOG_FIELDS = ("epoch", "train_loss", "val_loss", "val_force_accuracy", "val_redundant_mse")
 

@@ -1,37 +1,29 @@
-"""SwRL: one policy per task subspace, trained side by side on the same env steps; and its variants.
+"""SwRL training: one policy per task subspace, learning side by side from the same env steps.
 
-Trainers (`swrl-rlpd train <name>`), all on the SwRL envs' Dict action (force index + S_R box):
+Trainers (`swrl-rlpd train <name>`), all on the SwRL envs' Dict action (force index + S_R box);
+their policies, keys and acting live in swrl_policy.py, the presets in presets.py, what every
+off-policy loop shares in offpolicy.py:
 - `swrl`: the S_K policy (discrete TQC over the delta-F index, reward R_SK) and the S_R policy
   (continuous TQC over the S_R accelerations, reward R_SR). Each has its own actor, critics,
   online buffer and offline buffer; they read the same observation and one env step feeds both;
-  they are updated one after the other in the same loop.
+  every `update_every` steps each gets `updates_per_round` updates, the two policies in parallel
+  threads (`parallel_learners`, default; the same weights as one after the other).
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
-  [force, redundant] with reward R_SK + R_SR. The force coordinate u in [-1, 1] is mapped to the K
-  indices by equal bins: index = min(floor((u + 1) / 2 * K), K - 1); offline force indices enter
-  its buffer as the bin centres -1 + (2 i + 1) / K.
+  [force, redundant] with reward R_SK + R_SR (the force bins: swrl_policy.py).
 - `swrl-sr`: the S_R policy alone, the force from the Manual rule (collect/manual.py).
 - `swrl-sk`: the S_K policy alone, the S_R accelerations held at 0 (as Manual does).
 
-Offline Manual data (RLPD): each policy samples `offline_ratio` of every batch from the datasets
-given with `--dataset` (on the valve tasks, the shipped `datasets/<object>_manual` when none is
-given). By default 0.5 on the valve tasks, 0 on the others; `--offline-ratio-sk` /
-`--offline-ratio-sr` set it per policy (vanilla uses the S_K value), 0 for online data only.
+The algorithm, as in the loop below: act with both policies (stochastic), step the env, store the
+transition in every policy's online buffer, and, once `learning_starts` transitions are in, update
+each policy on batches of its `MixedReplay` (RLPD: `offline_ratio` of every batch from the Manual
+data, the rest online; the S_K actor may add behaviour cloning on the offline rows, preset
+`cpu-bc`).
 
-Presets (`--preset`): `paper` = the paper's sizes (LSTM 256, actor [256, 256], critics
-[512, 512, 512], 5 x 25 quantiles, batch 256, one update per env step), meant for a GPU (on one CPU
-thread an update of both policies takes ~740 ms); `cpu` (the default) = LSTM 64, [128, 128] actor,
-3 x [128, 128] critics, batch 128, 2 updates every 3 env steps: ~49 ms per update of both policies,
-30 env steps/s, 0.93 h per 100k steps on the 2-core machine (`swrl-rlpd bench train`; simulation is
-~2.5 % of the time, so learning sets the pace). The cpu preset also sets tau 0.05, initial
-temperatures 0.05 (S_K) and 0.01 (S_R) and an S_R actor that starts at mean 0, std 0.2 (why: the
-comment at PRESETS); the paper preset keeps TQC's tau 0.005 and temperature 1. Any TQC field given
-as a flag overrides the preset; `--sk-init-alpha`, `--sr-init-alpha`, `--sr-actor-init-std` set the
-per-policy ones. Measured with the demo's settings (15k steps, 6 handwheel cases, Manual 219.5 deg):
-SwRL 48 deg with the old settings, 77 deg with these, 137 deg once the env's S_R acceleration scale
-went from 10 to 1 rad/s^2 (envs/articulated_env.py says why). Of that checkpoint, the S_R policy
-with the Manual force reaches 219 deg (RMP +12 %) and the S_K policy with S_R held at 0 155 deg:
-within 15k steps the S_K policy learns to turn but rarely holds the velocity band (R_SK 0-8 per
-episode against Manual's 78-556) and not the back-off near joint limits that the Manual rule has.
+Offline Manual data: each policy samples `offline_ratio` of every batch from the datasets given
+with `--dataset` (on the valve tasks, the shipped `datasets/<object>_manual` when none is given).
+By default 0.5 on the valve tasks, 0 on the others; `--offline-ratio-sk` / `--offline-ratio-sr`
+set it per policy (vanilla uses the S_K value), 0 for online data only. A dataset of another
+object is refused.
 
 Run folder: `config.json` (trainer, run and agent configs), `train_log.csv` (one row per episode:
 return_sk, return_sr, length, final object joint position, termination, losses),
@@ -43,7 +35,6 @@ optimizer and RNG state and the online buffers' filled rows, one atomic unit; ev
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import math
@@ -60,61 +51,25 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm import tqdm
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
-from swrl_rlpd.interrupts import signals_deferred, terminate_as_interrupt
-from swrl_rlpd.learners.checkpoint import (
-    CONFIG, checkpoint_dir, load_checkpoint, load_replay, replay_rows, save_checkpoint,
+from swrl_rlpd.interrupts import signals_deferred
+from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, load_replay, replay_rows, save_checkpoint
+from swrl_rlpd.learners.offpolicy import (
+    RESUMABLE_RUN_FIELDS, check_run_folder, open_log, resolve_device, saving_on_exit, transition,
 )
-from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
+from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
+from swrl_rlpd.learners.swrl_policy import (
+    POLICIES, SwRLPolicy, build_agents, buffer_keys, continuous_to_force_index, force_index_to_continuous,
+)
+from swrl_rlpd.learners.tqc import TQCConfig
 
-TRAINERS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
-# trainer -> the policies it trains
-POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
+TRAINERS = tuple(POLICIES)
 VALVE_OBJECTS = ("handwheel", "lever")
-
-PRESETS: dict[str, dict] = {
-    "paper": dict(
-        agent=dict(
-            features="lstm", lstm_hidden=256, actor_hidden=(256, 256), critic_hidden=(512, 512, 512),
-            n_critics=5, n_quantiles=25, drop_per_critic=2, batch_size=256, layer_norm=True, utd=1,
-        ),
-        update_every=1,
-        updates_per_round=1,
-    ),
-    # The cpu preset gets ~10k updates per policy in the demo's 15k steps, so it is tuned to learn
-    # within that (measured on the handwheel demo cases): tau 0.05, because at 0.005
-    # the target critic's lag (1/tau = 200 updates) times the value horizon (1/(1 - gamma) = 100
-    # steps) is longer than the whole run and Q is still ~1/5 of its level after 2.7k updates;
-    # temperatures starting at 0.05 (S_K) / 0.01 (S_R) instead of 1, because the S_K actions differ
-    # by much less than 1 in Q, so alpha = 1 keeps the policy uniform, and a uniform policy picks the
-    # -1 large decrease a quarter of the time: the force never builds up; the S_R policy starts at
-    # actions ~N(0, 0.2) before tanh (hold the grasp pose, as Manual does) instead of spread over [-1, 1],
-    # which tilts the hand into grasp loss within ~60 steps.
-    "cpu": dict(
-        agent=dict(
-            features="lstm", lstm_hidden=64, actor_hidden=(128, 128), critic_hidden=(128, 128),
-            n_critics=3, n_quantiles=25, drop_per_critic=2, batch_size=128, layer_norm=True, utd=1,
-            tau=0.05, init_alpha=0.05,
-        ),
-        policies=dict(sr=dict(init_alpha=0.01, actor_init_std=0.2)),
-        update_every=3,
-        updates_per_round=2,
-    ),
-}
-# The named learner variant that makes the offline data count (issue: the force policy): the cpu
-# preset plus a behaviour-cloning term on the S_K actor's offline rows (TQCConfig.bc_weight). Q
-# alone carries the Manual force choices to the actor only through value differences that are
-# small against critic noise at this budget; the S_R policy keeps the plain TQC actor.
-PRESETS["cpu-bc"] = {**PRESETS["cpu"], "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=1.0)}}
-# per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
-
 
 @dataclasses.dataclass
 class SwRLConfig:
@@ -177,130 +132,12 @@ class SwRLConfig:
 
 
 # fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = tuple(
-    f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "torch_threads", "quiet", "parallel_learners")
-)
+RESUMABLE = tuple(f"run.{k}" for k in RESUMABLE_RUN_FIELDS + ("torch_threads", "parallel_learners"))
 LOG_FIELDS = (
     "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
     "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
     "loss_critic_joint", "loss_actor_joint", "time_s",
 )
-
-
-def resolve_device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
-
-
-def policy_overrides(run: SwRLConfig) -> dict[str, dict]:
-    """Per-policy TQC fields: the preset's, then the --sk-* / --sr-* flags given. The vanilla
-    baseline's one continuous policy ("joint") gets the S_R policy's, so that it explores the S_R
-    accelerations as SwRL's S_R policy does, and the S_K policy's behaviour-cloning weight (equal
-    baselines)."""
-    out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
-    for name in ("sk", "sr"):
-        for field in POLICY_FIELDS:
-            value = getattr(run, f"{name}_{field}", None)
-            if value is not None:
-                out.setdefault(name, {})[field] = value
-    joint = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
-    if joint:
-        out.setdefault("joint", joint)
-    return out
-
-
-def agent_config_for(preset: str, **overrides) -> TQCConfig:
-    if preset not in PRESETS:
-        raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
-    return TQCConfig(**{**PRESETS[preset]["agent"], **overrides})
-
-
-# --- the vanilla baseline's force mapping --------------------------------------------------------
-def continuous_to_force_index(u: float, n: int) -> int:
-    return int(min(max(math.floor((float(u) + 1.0) / 2.0 * n), 0), n - 1))
-
-
-def force_index_to_continuous(index: torch.Tensor, n: int) -> torch.Tensor:
-    return -1.0 + (2.0 * index.to(torch.float32) + 1.0) / n
-
-
-# --- policies: keys, spaces, agents ------------------------------------------------------------
-@dataclasses.dataclass(frozen=True)
-class PolicyKeys:
-    action: str
-    reward: str
-
-
-KEYS = {
-    "sk": PolicyKeys(schema.TD_ACTION_FORCE, schema.TD_REWARD_SK),
-    "sr": PolicyKeys(schema.TD_ACTION_REDUNDANT, schema.TD_REWARD_SR),
-    "joint": PolicyKeys(schema.TD_ACTION, schema.TD_REWARD),
-}
-
-
-def _policy_space(name: str, action_space: gym.spaces.Dict) -> gym.spaces.Space:
-    if name == "sk":
-        return action_space["force"]
-    if name == "sr":
-        return action_space["redundant"]
-    n_r = action_space["redundant"].shape[0]
-    return gym.spaces.Box(-1.0, 1.0, (1 + n_r,), dtype=np.float32)
-
-
-def _buffer_keys(name: str) -> list:
-    k = KEYS[name]
-    return [schema.TD_OBS, k.action, ("next", schema.TD_OBS), ("next", k.reward), ("next", schema.TD_TERMINATED)]
-
-
-def build_agents(
-    names: tuple[str, ...],
-    env: gym.Env,
-    agent_config: TQCConfig,
-    device: torch.device,
-    overrides: Optional[dict[str, dict]] = None,
-) -> dict[str, TQCAgent]:
-    """One TQC agent per policy: the shared config, its keys, and its `overrides` entry."""
-    overrides = overrides or {}
-    return {
-        n: TQCAgent(
-            env.observation_space,
-            _policy_space(n, env.action_space),
-            dataclasses.replace(
-                agent_config, action_key=KEYS[n].action, reward_key=KEYS[n].reward, **overrides.get(n, {})
-            ),
-            device,
-        )
-        for n in names
-    }
-
-
-class SwRLPolicy:
-    """Acting with trained subspace policies: `act(obs) -> {"force", "redundant"}`. A missing S_K
-    policy is replaced by the Manual force rule, a missing S_R policy by zero accelerations."""
-
-    def __init__(self, agents: dict[str, TQCAgent], env: gym.Env, deterministic: bool = True):
-        self.agents, self.deterministic = agents, deterministic
-        self.n_force = int(env.action_space["force"].n)
-        self.n_redundant = int(env.action_space["redundant"].shape[0])
-        self.manual = ManualPolicy(env) if "sk" not in agents and "joint" not in agents else None
-
-    def reset(self) -> None:
-        """The policies see the whole 10-frame window every step: no state to clear."""
-
-    def act(self, obs: np.ndarray) -> dict:
-        if "joint" in self.agents:
-            u = self.agents["joint"].act(obs, self.deterministic)
-            return {"force": continuous_to_force_index(u[0], self.n_force), "redundant": u[1:].astype(np.float32)}
-        if "sk" in self.agents:
-            force = self.agents["sk"].act(obs, self.deterministic)
-        else:
-            force = self.manual.force_index(np.asarray(obs)[-1])
-        if "sr" in self.agents:
-            redundant = self.agents["sr"].act(obs, self.deterministic).astype(np.float32)
-        else:
-            redundant = np.zeros(self.n_redundant, dtype=np.float32)
-        return {"force": int(force), "redundant": redundant}
 
 
 # --- the trainer ---------------------------------------------------------------------------------
@@ -368,7 +205,7 @@ class SwRLTrainer:
         for n in self.names:
             offline_n = None
             if ratios[n] > 0:
-                data = offline.select(*_buffer_keys(n))
+                data = offline.select(*buffer_keys(n))
                 offline_n = TensorDictReplayBuffer(storage=LazyTensorStorage(len(data)))
                 offline_n.extend(data)
                 self._offline_frames[n] = data[schema.TD_OBS]
@@ -405,31 +242,18 @@ class SwRLTrainer:
     # transitions --------------------------------------------------------------------------------
     def transition(self, obs, action: dict, next_obs, info: dict, terminated: bool, truncated: bool) -> TensorDict:
         """The one env step as the buffers store it (every policy's action and reward keys)."""
-        as_obs = lambda o: torch.as_tensor(np.asarray(o), dtype=torch.float32)  # noqa: E731
-        flag = lambda b: torch.tensor([bool(b)])  # noqa: E731
         force = torch.tensor(int(action["force"]), dtype=torch.int64)
         redundant = torch.as_tensor(np.asarray(action["redundant"]), dtype=torch.float32)
         r_sk, r_sr = float(info["reward_sk"]), float(info["reward_sr"])
         # vanilla stores the continuous force it sampled, the other trainers the index's bin centre
         force_u = action["force_u"] if "force_u" in action else float(force_index_to_continuous(force, self.n_force))
-        return TensorDict(
-            {
-                schema.TD_OBS: as_obs(obs),
-                schema.TD_ACTION_FORCE: force,
-                schema.TD_ACTION_REDUNDANT: redundant,
-                schema.TD_ACTION: torch.cat([torch.tensor([force_u]), redundant]),
-                "next": {
-                    schema.TD_OBS: as_obs(next_obs),
-                    schema.TD_REWARD_SK: torch.tensor([r_sk]),
-                    schema.TD_REWARD_SR: torch.tensor([r_sr]),
-                    schema.TD_REWARD: torch.tensor([r_sk + r_sr]),
-                    schema.TD_TERMINATED: flag(terminated),
-                    schema.TD_TRUNCATED: flag(truncated),
-                    schema.TD_DONE: flag(terminated or truncated),
-                },
-            },
-            batch_size=[],
-        )
+        actions = {
+            schema.TD_ACTION_FORCE: force,
+            schema.TD_ACTION_REDUNDANT: redundant,
+            schema.TD_ACTION: torch.cat([torch.tensor([force_u]), redundant]),
+        }
+        rewards = {schema.TD_REWARD_SK: r_sk, schema.TD_REWARD_SR: r_sr, schema.TD_REWARD: r_sk + r_sr}
+        return transition(obs, next_obs, actions, rewards, terminated, truncated)
 
     def act(self, obs) -> dict:
         """A stochastic env action; vanilla also returns the sampled continuous force `force_u`."""
@@ -444,7 +268,7 @@ class SwRLTrainer:
 
     def add(self, td: TensorDict) -> None:
         for n in self.names:
-            self.buffers[n].add(td.select(*_buffer_keys(n)))
+            self.buffers[n].add(td.select(*buffer_keys(n)))
 
     def _fit_obs_norm(self, name: str) -> None:
         """obs_norm: fit a policy's input statistics once, before its first update, on its offline
@@ -530,97 +354,92 @@ class SwRLTrainer:
     # the loop -----------------------------------------------------------------------------------
     def train(self) -> dict:
         run, out = self.run, self.out
-        if checkpoint_dir(out / "checkpoint").exists() and not run.resume:
-            raise FileExistsError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
+        check_run_folder(out, run.resume)
         if run.resume:
-            if not checkpoint_dir(out / "checkpoint").exists():
-                raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoint'}")
             self.restore()
         out.mkdir(parents=True, exist_ok=True)
         (out / CONFIG).write_text(json.dumps(self.full_config(), indent=2, default=str) + "\n")
         save_config(self.agent_config, out / "agent_config.json")
-        log_path = out / "train_log.csv"
-        new_log = not (run.resume and log_path.exists())
-        log_file = log_path.open("w" if new_log else "a", newline="")
-        log = csv.DictWriter(log_file, fieldnames=LOG_FIELDS)
-        if new_log:
-            log.writeheader()
+        log_file, log = open_log(out / "train_log.csv", LOG_FIELDS, run.resume)
         prior_wall = self.timing["prior_wall_s"]
         t0 = time.monotonic()
         wall = lambda: prior_wall + time.monotonic() - t0  # noqa: E731
-        obs, info = self.env.reset(seed=run.seed + self.episode)
-        start_pos, ret_sk, ret_sr, length, losses = float(info["joint_pos"]), 0.0, 0.0, 0, {}
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
-        diverged = False
         if run.parallel_learners and len(self.names) > 1:
             threads = run.torch_threads
             self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
                                                 initializer=lambda: torch.set_num_threads(threads))
+
+        def save_at_exit() -> None:
+            if self.step % run.checkpoint_every:  # not just written by the loop
+                self.save(wall())
+
         try:
-            with terminate_as_interrupt():
-                while self.step < run.steps:
-                    t = time.perf_counter()
-                    action = self.act(obs)
-                    t_act = time.perf_counter()
-                    env_action = {"force": action["force"], "redundant": action["redundant"]}
-                    next_obs, _, terminated, truncated, info = self.env.step(env_action)
-                    t_sim = time.perf_counter()
-                    self.add(self.transition(obs, action, next_obs, info, terminated, truncated))
-                    self.step += 1
-                    ret_sk += float(info["reward_sk"])
-                    ret_sr += float(info["reward_sr"])
-                    length += 1
-                    if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
-                        try:
-                            losses = self.update_round()
-                        except Exception:
-                            diverged = True  # a learner failed: keep the last checkpoint as it is
-                            raise
-                        bad = sorted(k for k, v in losses.items() if not math.isfinite(v))
-                        if bad:
-                            diverged = True
-                            raise FloatingPointError(
-                                f"non-finite {', '.join(bad)} at env step {self.step}: training stopped; the last "
-                                f"good checkpoint in {out / 'checkpoint'} is kept (check the data for NaN/inf, "
-                                "or lower --lr)"
-                            )
-                    t_learn = time.perf_counter()
-                    self.timing["act_s"] += t_act - t
-                    self.timing["sim_s"] += t_sim - t_act
-                    self.timing["learn_s"] += t_learn - t_sim
-                    if terminated or truncated:
-                        self.episode += 1
-                        pos = float(info["joint_pos"])
-                        row = dict(
-                            episode=self.episode, env_step=self.step, return_sk=ret_sk, return_sr=ret_sr,
-                            length=length, final_joint_pos=pos, articulated=pos - start_pos,
-                            termination=info["termination"], time_s=round(wall(), 3),
-                        )
-                        row.update({k: losses.get(k, "") for k in LOG_FIELDS if k.startswith("loss_")})
-                        log.writerow(row)
-                        log_file.flush()
-                        bar.set_postfix(R_sk=f"{ret_sk:.0f}", R_sr=f"{ret_sr:.0f}", moved=f"{pos - start_pos:.2f}")
-                        obs, info = self.env.reset(seed=run.seed + self.episode)
-                        start_pos, ret_sk, ret_sr, length = float(info["joint_pos"]), 0.0, 0.0, 0
-                    else:
-                        obs = next_obs
-                    if self.step % run.checkpoint_every == 0:
-                        with signals_deferred():
-                            self.save(wall())
-                    bar.update(1)
-        finally:  # also on Ctrl-C and SIGTERM: the run can be resumed from where it stopped
+            with saving_on_exit(save_at_exit):  # Ctrl-C and SIGTERM save too; a failure keeps the last one
+                try:
+                    self._loop(log, log_file, bar, wall)
+                finally:
+                    if self._learners is not None:
+                        self._learners.shutdown(wait=True)  # an update in flight finishes before the save
+                        self._learners = None
+        finally:
             bar.close()
             log_file.close()
-            if self._learners is not None:
-                self._learners.shutdown(wait=True)  # an update in flight finishes before the save
-                self._learners = None
-            if self.step % run.checkpoint_every and not diverged:
-                with signals_deferred():  # a second signal waits until the checkpoint is whole
-                    self.save(wall())
             self.env.close()
         summary = self.summary(wall())
         (out / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         return summary
+
+    def _loop(self, log, log_file, bar, wall) -> None:
+        """Env steps until `run.steps`: act, step, store, update every `update_every` steps, log
+        each finished episode, checkpoint every `checkpoint_every` steps."""
+        run = self.run
+        obs, info = self.env.reset(seed=run.seed + self.episode)
+        start_pos, ret_sk, ret_sr, length, losses = float(info["joint_pos"]), 0.0, 0.0, 0, {}
+        while self.step < run.steps:
+            t = time.perf_counter()
+            action = self.act(obs)
+            t_act = time.perf_counter()
+            next_obs, _, terminated, truncated, info = self.env.step({"force": action["force"], "redundant": action["redundant"]})
+            t_sim = time.perf_counter()
+            self.add(self.transition(obs, action, next_obs, info, terminated, truncated))
+            self.step += 1
+            ret_sk += float(info["reward_sk"])
+            ret_sr += float(info["reward_sr"])
+            length += 1
+            if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
+                losses = self.update_round()
+                bad = sorted(k for k, v in losses.items() if not math.isfinite(v))
+                if bad:
+                    raise FloatingPointError(
+                        f"non-finite {', '.join(bad)} at env step {self.step}: training stopped; the last "
+                        f"good checkpoint in {self.out / 'checkpoint'} is kept (check the data for NaN/inf, "
+                        "or lower --lr)"
+                    )
+            t_learn = time.perf_counter()
+            self.timing["act_s"] += t_act - t
+            self.timing["sim_s"] += t_sim - t_act
+            self.timing["learn_s"] += t_learn - t_sim
+            if terminated or truncated:
+                self.episode += 1
+                pos = float(info["joint_pos"])
+                row = dict(
+                    episode=self.episode, env_step=self.step, return_sk=ret_sk, return_sr=ret_sr,
+                    length=length, final_joint_pos=pos, articulated=pos - start_pos,
+                    termination=info["termination"], time_s=round(wall(), 3),
+                )
+                row.update({k: losses.get(k, "") for k in LOG_FIELDS if k.startswith("loss_")})
+                log.writerow(row)
+                log_file.flush()
+                bar.set_postfix(R_sk=f"{ret_sk:.0f}", R_sr=f"{ret_sr:.0f}", moved=f"{pos - start_pos:.2f}")
+                obs, info = self.env.reset(seed=run.seed + self.episode)
+                start_pos, ret_sk, ret_sr, length = float(info["joint_pos"]), 0.0, 0.0, 0
+            else:
+                obs = next_obs
+            if self.step % run.checkpoint_every == 0:
+                with signals_deferred():
+                    self.save(wall())
+            bar.update(1)
 
     def summary(self, wall_s: float) -> dict:
         t = self.timing
@@ -639,44 +458,6 @@ class SwRLTrainer:
             "sim_fraction": t["sim_s"] / busy if busy > 0 else float("nan"),
             "device": str(self.device),
         }
-
-
-# --- loading for evaluation ----------------------------------------------------------------------
-def load_policy(method: str, checkpoint: str | Path, env: gym.Env, deterministic: bool = True) -> SwRLPolicy:
-    """An evaluation policy for `method` from a `checkpoint/` folder or its run folder (the actions'
-    mode, or samples with `deterministic=False`).
-    `swrl-sr` / `swrl-sk` may also come from a full SwRL checkpoint (its S_R / S_K policy alone)."""
-    need = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
-    if method not in need:
-        raise ValueError(f"load_policy handles {', '.join(need)}, not {method!r}")
-    directory = Path(checkpoint)
-    if not (directory / "model.safetensors").exists() and (directory / "checkpoint").is_dir():
-        directory = directory / "checkpoint"
-    if not (directory / CONFIG).is_file():
-        raise FileNotFoundError(f"no SwRL checkpoint in {checkpoint} (train one with `swrl-rlpd train {method}`)")
-    config = json.loads((directory / CONFIG).read_text())
-    env_object = str(env.unwrapped.object_name)
-    if config.get("object") not in (None, env_object):
-        raise ValueError(
-            f"checkpoint {directory} was trained on the {config['object']}, not the {env_object}: "
-            "evaluate it with the env it was trained on"
-        )
-    have = tuple(config["policies"])
-    missing = [n for n in need[method] if n not in have]
-    if missing:
-        raise ValueError(
-            f"checkpoint {directory} was trained by `train {config['trainer']}` (policies {list(have)}); "
-            f"method {method!r} needs {list(need[method])}"
-        )
-    agent_config = TQCConfig(**{
-        k: tuple(v) if isinstance(v, list) else v for k, v in config["agent"].items()
-    })
-    agents = build_agents(have, env, agent_config, torch.device("cpu"), config.get("policy_overrides"))
-    expected = {f"{n}.{k}": v for n, a in agents.items() for k, v in a.state_dict().items()}
-    weights, _ = load_checkpoint(directory, config, expected)
-    for n, a in agents.items():
-        a.load_state_dict({k[len(n) + 1:]: v for k, v in weights.items() if k.startswith(n + ".")})
-    return SwRLPolicy({n: agents[n] for n in need[method]}, env, deterministic=deterministic)
 
 
 # --- CLI -----------------------------------------------------------------------------------------

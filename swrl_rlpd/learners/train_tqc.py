@@ -10,7 +10,6 @@ that was running when it was written is dropped and a new one starts.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import time
@@ -19,24 +18,21 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from tensordict import TensorDict
 from tqdm import tqdm
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
-from swrl_rlpd.interrupts import signals_deferred, terminate_as_interrupt
-from swrl_rlpd.learners.checkpoint import checkpoint_dir, load_checkpoint, load_replay, replay_rows, save_checkpoint
+from swrl_rlpd.interrupts import signals_deferred
+from swrl_rlpd.learners.checkpoint import load_checkpoint, load_replay, replay_rows, save_checkpoint
+from swrl_rlpd.learners.offpolicy import (
+    RESUMABLE_RUN_FIELDS, THREADS_HELP, check_run_folder, open_log, resolve_device, saving_on_exit, transition,
+)
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 LOG_FIELDS = ("step", "episode", "episode_return", "episode_length", "loss_critic", "loss_actor", "entropy", "alpha", "time_s")
 # fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = tuple(
-    f"run.{k}" for k in ("steps", "out", "checkpoint_every", "resume", "device", "threads", "eval_episodes", "quiet")
-)
-# Small networks gain nothing from more threads, and on a busy machine OpenMP's spinning threads
-# make an update 10-40x slower (measured: 2.8 ms with 1 thread, 104 ms with 2 on 2 shared cores).
-THREADS_HELP = "torch CPU threads (1 is fastest for small nets and on shared machines)"
+RESUMABLE = tuple(f"run.{k}" for k in RESUMABLE_RUN_FIELDS + ("threads", "eval_episodes"))
 
 
 @dataclasses.dataclass
@@ -53,31 +49,6 @@ class TrainTQCConfig:
     threads: int = dataclasses.field(default=1, metadata={"help": THREADS_HELP})
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
-
-
-def resolve_device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
-
-
-def _transition(agent: TQCAgent, obs, action, reward, next_obs, terminated, truncated) -> TensorDict:
-    as_obs = lambda o: torch.as_tensor(np.asarray(o), dtype=torch.float32)  # noqa: E731
-    flag = lambda b: torch.tensor([bool(b)])  # noqa: E731
-    return TensorDict(
-        {
-            schema.TD_OBS: as_obs(obs),
-            schema.TD_ACTION: agent.action_to_policy(action),
-            "next": {
-                schema.TD_OBS: as_obs(next_obs),
-                schema.TD_REWARD: torch.tensor([float(reward)]),
-                schema.TD_TERMINATED: flag(terminated),
-                schema.TD_TRUNCATED: flag(truncated),
-                schema.TD_DONE: flag(terminated or truncated),
-            },
-        },
-        batch_size=[],
-    )
 
 
 def evaluate(agent: TQCAgent, env_id: str, episodes: int, seed: int) -> list[float]:
@@ -107,10 +78,7 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
             raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
     out = Path(run.out)
     ckpt_dir = out / "checkpoint"
-    if checkpoint_dir(ckpt_dir).exists() and not run.resume:
-        raise FileExistsError(f"{out} already holds a run: pass --resume to continue it, or choose another --out")
-    if run.resume and not checkpoint_dir(ckpt_dir).exists():
-        raise FileNotFoundError(f"--resume: no checkpoint in {ckpt_dir}")
+    check_run_folder(out, run.resume)
     try:
         env = gym.make(run.env)
     except gym.error.Error as err:
@@ -158,30 +126,29 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
         }
         save_checkpoint(ckpt_dir, agent.state_dict(), config, state, {"online": replay_rows(buffer)})
 
-    log_path = out / "log.csv"
-    new_log = not log_path.exists() or not run.resume
-    log_file = log_path.open("w" if new_log else "a", newline="")
-    log = csv.DictWriter(log_file, fieldnames=LOG_FIELDS)
-    if new_log:
-        log.writeheader()
+    log_file, log = open_log(out / "log.csv", LOG_FIELDS, run.resume)
     t0 = time.monotonic()
     obs, _ = env.reset(seed=run.seed + episode)
     ep_return, ep_length, metrics = 0.0, 0, {}
     bar = tqdm(total=run.steps, initial=step, disable=run.quiet, desc=f"tqc {run.env}", unit="step")
-    diverged = False
+
+    def save_at_exit() -> None:
+        if step % run.checkpoint_every:  # not just written by the loop
+            checkpoint()
+
     try:
-        with terminate_as_interrupt():
+        with saving_on_exit(save_at_exit):  # Ctrl-C and SIGTERM save too; a failure keeps the last one
             while step < run.steps:
                 action = env.action_space.sample() if step < run.learning_starts else agent.act(obs)
                 next_obs, reward, terminated, truncated, _ = env.step(action)
-                buffer.add(_transition(agent, obs, action, reward, next_obs, terminated, truncated))
+                buffer.add(transition(obs, next_obs, {schema.TD_ACTION: agent.action_to_policy(action)},
+                                      {schema.TD_REWARD: reward}, terminated, truncated))
                 ep_return += float(reward)
                 ep_length += 1
                 step += 1
                 if step > run.learning_starts:
                     metrics = agent.update(replay.sample(agent_config.batch_size, chunks=agent_config.utd))
                     if not all(np.isfinite(list(metrics.values()))):
-                        diverged = True
                         raise FloatingPointError(
                             f"non-finite losses {metrics} at step {step}: training stopped; the last good "
                             f"checkpoint in {ckpt_dir} is kept"
@@ -202,12 +169,9 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
                     with signals_deferred():
                         checkpoint()
                 bar.update(1)
-    finally:  # also on Ctrl-C and SIGTERM: the run can be resumed from where it stopped
+    finally:
         bar.close()
         log_file.close()
-        if step % run.checkpoint_every and not diverged:  # not just written by the loop
-            with signals_deferred():  # a second signal waits until the checkpoint is whole
-                checkpoint()
         env.close()
     returns = evaluate(agent, run.env, run.eval_episodes, seed=10_000 + run.seed) if run.eval_episodes else []
     summary = {"step": step, "episodes": episode, "eval_returns": returns,

@@ -1,0 +1,79 @@
+"""SwRL presets: network sizes, update cadence and per-policy TQC settings, by name.
+
+- `paper`: the paper's sizes (LSTM 256, actor [256, 256], critics 5 x [512, 512, 512] x 25
+  quantiles, batch 256, one update per env step), meant for a GPU (~740 ms per update of both
+  policies on one CPU thread).
+- `cpu` (the default): the paper's RLPD + TQC recipe at CPU size (LSTM 64, [128, 128] actor,
+  3 x [128, 128] critics, batch 128, 2 updates every 3 env steps) with the learning settings that
+  let it learn within ~1e4 updates (why: the comment at PRESETS).
+- `cpu-bc`: the named variant that makes the Manual data count: `cpu` plus behaviour cloning on
+  the S_K actor's offline rows.
+
+`agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
+per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config).
+"""
+
+from __future__ import annotations
+
+from swrl_rlpd.learners.tqc import TQCConfig
+
+PRESETS: dict[str, dict] = {
+    "paper": dict(
+        agent=dict(
+            features="lstm", lstm_hidden=256, actor_hidden=(256, 256), critic_hidden=(512, 512, 512),
+            n_critics=5, n_quantiles=25, drop_per_critic=2, batch_size=256, layer_norm=True, utd=1,
+        ),
+        update_every=1,
+        updates_per_round=1,
+    ),
+    # The cpu preset gets ~10k updates per policy in the demo's 15k steps, so it is tuned to learn
+    # within that (measured on the handwheel demo cases): tau 0.05, because at 0.005
+    # the target critic's lag (1/tau = 200 updates) times the value horizon (1/(1 - gamma) = 100
+    # steps) is longer than the whole run and Q is still ~1/5 of its level after 2.7k updates;
+    # temperatures starting at 0.05 (S_K) / 0.01 (S_R) instead of 1, because the S_K actions differ
+    # by much less than 1 in Q, so alpha = 1 keeps the policy uniform, and a uniform policy picks the
+    # -1 large decrease a quarter of the time: the force never builds up; the S_R policy starts at
+    # actions ~N(0, 0.2) before tanh (hold the grasp pose, as Manual does) instead of spread over [-1, 1],
+    # which tilts the hand into grasp loss within ~60 steps.
+    "cpu": dict(
+        agent=dict(
+            features="lstm", lstm_hidden=64, actor_hidden=(128, 128), critic_hidden=(128, 128),
+            n_critics=3, n_quantiles=25, drop_per_critic=2, batch_size=128, layer_norm=True, utd=1,
+            tau=0.05, init_alpha=0.05,
+        ),
+        policies=dict(sr=dict(init_alpha=0.01, actor_init_std=0.2)),
+        update_every=3,
+        updates_per_round=2,
+    ),
+}
+# The named learner variant that makes the offline data count (issue: the force policy): the cpu
+# preset plus a behaviour-cloning term on the S_K actor's offline rows (TQCConfig.bc_weight). Q
+# alone carries the Manual force choices to the actor only through value differences that are
+# small against critic noise at this budget; the S_R policy keeps the plain TQC actor.
+PRESETS["cpu-bc"] = {**PRESETS["cpu"], "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=1.0)}}
+# per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
+
+
+def policy_overrides(run) -> dict[str, dict]:
+    """Per-policy TQC fields of a run config (`SwRLConfig`): the preset's, then the --sk-* / --sr-*
+    flags given. The vanilla
+    baseline's one continuous policy ("joint") gets the S_R policy's, so that it explores the S_R
+    accelerations as SwRL's S_R policy does, and the S_K policy's behaviour-cloning weight (equal
+    baselines)."""
+    out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
+    for name in ("sk", "sr"):
+        for field in POLICY_FIELDS:
+            value = getattr(run, f"{name}_{field}", None)
+            if value is not None:
+                out.setdefault(name, {})[field] = value
+    joint = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
+    if joint:
+        out.setdefault("joint", joint)
+    return out
+
+
+def agent_config_for(preset: str, **overrides) -> TQCConfig:
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    return TQCConfig(**{**PRESETS[preset]["agent"], **overrides})
