@@ -466,7 +466,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("TQC overrides (default: the preset's values)")
     for field in ("features", "lstm_hidden", "actor_hidden", "critic_hidden", "n_critics", "n_quantiles",
                   "drop_per_critic", "batch_size", "utd", "lr", "gamma", "tau", "layer_norm", "obs_norm",
-                  "obs_norm_min_std"):
+                  "obs_norm_min_std", "discrete_entropy_scale"):
         typ = {f.name: f for f in dataclasses.fields(TQCConfig)}[field]
         flag = "--" + field.replace("_", "-")
         if field in ("actor_hidden", "critic_hidden"):
