@@ -107,3 +107,22 @@ def test_resume_over_an_unfinished_collection_is_refused_until_repaired(tmp_path
     assert lerobot_io.open_dataset(out).meta.total_episodes == 4
     assert not journal.has_journal(out)
     assert repair_dataset(out).repaired is False  # a sound dataset is left alone
+
+
+def test_repeated_sigterm_during_finalize_cannot_cut_it_short(tmp_path, monkeypatch):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    original = LeRobotDataset.finalize
+
+    def finalize_under_fire(self):
+        for _ in range(2):  # an impatient user or scheduler signals twice while the files are closed
+            os.kill(os.getpid(), signal.SIGTERM)
+        original(self)
+
+    monkeypatch.setattr(LeRobotDataset, "finalize", finalize_under_fire)
+    out = tmp_path / "drawer2"
+    result = collect_episodes(CollectConfig(env=ENV, episodes=2, out=str(out)), progress=False)
+    monkeypatch.setattr(LeRobotDataset, "finalize", original)
+    assert result.episodes_written == 2
+    assert lerobot_io.open_dataset(out).meta.total_episodes == 2  # finalized whole, stock lerobot opens it
+    assert not journal.has_journal(out)
