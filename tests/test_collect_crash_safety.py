@@ -20,7 +20,7 @@ from swrl_rlpd.datasets import journal, lerobot_io
 from swrl_rlpd.datasets.repair import repair_dataset
 
 ENV = "swrl_rlpd/Drawer-v0"  # the shortest episodes
-KILLS = 6  # per scenario: a dozen kills in all
+KILLS = 12  # per scenario: a dozen random kill points each
 
 
 def _collect_cmd(out: Path, episodes: int, seed: int, resume: bool) -> list[str]:
