@@ -126,3 +126,16 @@ def test_repeated_sigterm_during_finalize_cannot_cut_it_short(tmp_path, monkeypa
     assert result.episodes_written == 2
     assert lerobot_io.open_dataset(out).meta.total_episodes == 2  # finalized whole, stock lerobot opens it
     assert not journal.has_journal(out)
+
+
+def test_repair_rebuilds_when_the_kill_tore_lerobots_info_json(tmp_path, base_set):
+    out = tmp_path / "torn_info"
+    shutil.copytree(base_set, out)
+    info = lerobot_io.read_info(out)
+    journal.write_header(out, lerobot_io.user_features(info["features"]), "open the drawer")
+    episode = {k: v for k, v in next(lerobot_io.iter_episodes(out)).items() if k not in lerobot_io.LEROBOT_COLUMNS}
+    journal.write_episode(out, 3, episode, seed=3)
+    (out / "meta" / "info.json").write_text("")  # lerobot rewrites it after every episode: a kill can tear it
+    report = repair_dataset(out)
+    assert report.kept == 4 and report.from_journal == 1
+    assert lerobot_io.open_dataset(out).meta.total_episodes == 4

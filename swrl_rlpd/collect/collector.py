@@ -236,6 +236,7 @@ def collect_episodes(
         _check_resume_features(root, lerobot_io.user_features(dataset.features), features)
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
+    journal.write_header(root, features, task)  # before any episode: a repair needs it if info.json tears
     first = dataset.meta.total_episodes
     wanted = max(config.episodes - first, 0)  # with --resume, --episodes is the total
     seeds = [config.seed + first + i for i in range(wanted)]

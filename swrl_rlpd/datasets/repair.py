@@ -4,7 +4,8 @@ What survives a kill: every episode in a parquet file that was closed (it has it
 every episode in the collection journal (datasets/journal.py), which the collector writes before
 lerobot sees the episode. What is lost is only the torn tail: the episode that was running, and
 nothing else. The repair
-1. reads the features from `meta/info.json`, the episodes from every readable data file (an episode
+1. reads the features from `meta/info.json` (or, when the kill tore it, from the journal's header),
+   the episodes from every readable data file (an episode
    counts when its frames run 0..T-1 and its last frame is done), and the journal;
 2. writes those episodes, in episode order, into a new dataset next to the old one with lerobot's
    own writer, carries `meta/swrl_rlpd.json` over (seeds of the kept episodes only), and checks that
@@ -15,6 +16,7 @@ A dataset that stock lerobot opens and that has no journal is left alone ("nothi
 
 from __future__ import annotations
 
+import json
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -71,7 +73,14 @@ def _readable_episodes(root: Path, features: dict) -> tuple[dict[int, dict[str, 
 
 def repair_dataset(root: str | Path) -> RepairReport:
     root = Path(root)
-    info = lerobot_io.read_info(root)
+    header = journal.read_header(root)
+    try:
+        info = lerobot_io.read_info(root)
+    except (FileNotFoundError, json.JSONDecodeError):
+        if header is None:
+            raise ValueError(f"{root}: meta/info.json is missing or torn and there is no collection journal: "
+                             "nothing says what the dataset holds; collect it again") from None
+        info = {"features": header["features"]}  # lerobot's info.json was torn by the kill
     features = lerobot_io.user_features(info["features"])
     if _loads_with_lerobot(root) is not None and not journal.has_journal(root):
         return RepairReport(root, kept=int(info.get("total_episodes", 0)), from_journal=0, repaired=False)
@@ -89,7 +98,7 @@ def repair_dataset(root: str | Path) -> RepairReport:
             "nothing can be recovered, collect it again"
         )
     meta = lerobot_io.read_collection_meta(root)
-    task = meta.get("task") or lerobot_io.read_tasks(root)[0]
+    task = meta.get("task") or (header or {}).get("task") or lerobot_io.read_tasks(root)[0]
     order = sorted(episodes)
     new = root.with_name(root.name + ".repairing")
     shutil.rmtree(new, ignore_errors=True)
