@@ -169,6 +169,7 @@ def load_lerobot_transitions(
                 schema.TD_REWARD: col(schema.REWARD, np.float32),
                 schema.TD_REWARD_SK: col(schema.REWARD_SK, np.float32),
                 schema.TD_REWARD_SR: col(schema.REWARD_SR, np.float32),
+                schema.TD_OBJECT_JOINT_VEL: col(schema.OBJECT_JOINT_VEL, np.float32),
                 schema.TD_TERMINATED: col(schema.TERMINATED, bool),
                 schema.TD_TRUNCATED: col(schema.TRUNCATED, bool),
                 schema.TD_DONE: col(schema.DONE, bool),

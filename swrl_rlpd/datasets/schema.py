@@ -19,7 +19,7 @@ LeRobot frame (one per policy step, 100 fps):
 TensorDict transition (what replay buffers store and learners read), batch dims first:
 `observation` [10, 27], `action_force` int64 [], `action_redundant` [n_R], and under `next`:
 `observation` [10, 27], `reward`, `reward_sk`, `reward_sr` [1], `terminated`, `truncated`,
-`done` bool [1]. Generic single-policy learners use `action` instead of the two action keys.
+`done` bool [1] (offline transitions also carry `object_joint_vel` [1] there). Generic single-policy learners use `action` instead of the two action keys.
 """
 
 from __future__ import annotations
@@ -53,6 +53,8 @@ TD_REWARD_SR = "reward_sr"
 TD_TERMINATED = "terminated"
 TD_TRUNCATED = "truncated"
 TD_DONE = "done"
+# the object's joint velocity after the step (under `next`), read from the offline data for reward relabelling
+TD_OBJECT_JOINT_VEL = "object_joint_vel"
 # set by the mixed sampler: True on the rows that came from the offline (demonstration) buffer
 TD_OFFLINE = "is_offline"
 

@@ -25,7 +25,7 @@ from swrl_rlpd.envs.grasp import choose_grasp, solve_ik, usable_start
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
 from swrl_rlpd.envs.rewards import (
-    collision_penalty, contact_classes, joint_limit_reached, redundant_reward, velocity_reward,
+    SR_ALIVE_MODES, alive_bonus, collision_penalty, contact_classes, joint_limit_reached, redundant_reward, velocity_reward,
 )
 from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, TAU_MAX, RobotIndices
 from swrl_rlpd.envs.scene import CAMERA, build_scene
@@ -74,6 +74,7 @@ class EnvConfig:
     # rewards and terminations
     k1: float = 1.0
     k2: float = 0.1
+    sr_alive: str = "always"  # when R_SR's constant 1 is paid: "always" (paper) or "progress" (rewards.py)
     terminal_reward: float = -100.0
     joint_limit_threshold: float = 0.98  # normalised |q| that ends the episode
     near_limit_threshold: float = 0.92  # normalised |q| where the Manual rule backs off
@@ -114,6 +115,8 @@ class ArticulatedEnv(gym.Env):
         self.config = config = EnvConfig() if config is None else config
         if len(config.force_deltas) < 1 or config.policy_ticks < 1:
             raise ValueError("EnvConfig needs at least one force delta and policy_ticks >= 1")
+        if config.sr_alive not in SR_ALIVE_MODES:
+            raise ValueError(f"EnvConfig.sr_alive must be one of {', '.join(SR_ALIVE_MODES)}, got {config.sr_alive!r}")
         self._controller_cls = _controller_class(config.controller)
         self.decl = get_object(object_name)
         self.object_name = self.decl.name
@@ -284,7 +287,8 @@ class ArticulatedEnv(gym.Env):
             for new, old in zip(redundant, self._prev_redundant):
                 change += abs(new - old)
             reward_sk = velocity_reward(vel_true, self.velocity_band)
-            reward_sr = redundant_reward(change, collision_penalty(forces), cfg.k1, cfg.k2)
+            alive = alive_bonus(vel_true, self.velocity_band, cfg.sr_alive)
+            reward_sr = redundant_reward(change, collision_penalty(forces), cfg.k1, cfg.k2, alive)
             if joint_limit_reached(self._newest[obs_layout.Q_NORM].tolist(), cfg.joint_limit_threshold):
                 termination = "joint_limit"
             elif self._no_grasp_steps >= cfg.grasp_lost_steps:

@@ -57,12 +57,13 @@ from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.envs.rewards import relabel_alive
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, load_replay, replay_rows, save_checkpoint
 from swrl_rlpd.learners.offpolicy import (
     RESUMABLE_RUN_FIELDS, check_run_folder, open_log, resolve_device, saving_on_exit, transition,
 )
-from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
+from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides, sr_alive_for
 from swrl_rlpd.learners.swrl_policy import (
     POLICIES, SwRLPolicy, build_agents, buffer_keys, continuous_to_force_index, force_index_to_continuous,
 )
@@ -111,6 +112,11 @@ class SwRLConfig:
     )
     sr_bc_weight: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "behaviour-cloning weight of the S_R actor on offline rows (default from the preset)"}
+    )
+    sr_alive: Optional[str] = dataclasses.field(
+        default=None,
+        metadata={"help": "when R_SR's constant 1 is paid: 'always' (the paper) or 'progress' (only while the object "
+                  "moves; envs/rewards.py); the offline rows are relabelled to match (default from the preset)"},
     )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: int = 200_000
@@ -169,11 +175,9 @@ class SwRLTrainer:
             if getattr(run, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
         self.out = Path(run.out)
-        env_kwargs = {}
-        if run.episode_time_limit is not None:
-            env_kwargs["config"] = EnvConfig(time_limit=run.episode_time_limit)
+        self.env_config = EnvConfig(time_limit=run.episode_time_limit, sr_alive=sr_alive_for(run))
         try:
-            self.env = gym.make(run.env, **env_kwargs)
+            self.env = gym.make(run.env, config=self.env_config)
         except gym.error.Error as err:
             raise ValueError(f"--env {run.env}: {err}") from err
         if not isinstance(self.env.action_space, gym.spaces.Dict):
@@ -234,6 +238,12 @@ class SwRLTrainer:
                     f"offline data must come from the env it is mixed into (datasets/{self.object_name}_manual)"
                 )
         data = load_many(self.datasets, self.env.observation_space, self.env.action_space)
+        nxt, cfg = data["next"], self.env_config
+        nxt[schema.TD_REWARD_SR] = relabel_alive(
+            nxt[schema.TD_REWARD_SR], nxt[schema.TD_REWARD_SK], nxt[schema.TD_OBJECT_JOINT_VEL],
+            self.env.unwrapped.velocity_band, cfg.sr_alive, cfg.terminal_reward,
+        )
+        nxt[schema.TD_REWARD] = nxt[schema.TD_REWARD_SK] + nxt[schema.TD_REWARD_SR]
         if "joint" in self.names:
             force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
             data[schema.TD_ACTION] = torch.cat([force, data[schema.TD_ACTION_REDUNDANT]], dim=-1)
