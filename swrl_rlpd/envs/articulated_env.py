@@ -354,18 +354,20 @@ class ArticulatedEnv(gym.Env):
         return scaled
 
     def _info(self, reward_sk: float, reward_sr: float, termination: str, success: bool) -> dict:
+        # numbers as numpy scalars: readers such as TorchRL's default_info_dict_reader need a dtype
+        # (np.float64 is also a float, so arithmetic and json see the same values)
         return {
-            "reward_sk": float(reward_sk),
-            "reward_sr": float(reward_sr),
-            "joint_pos": self._qpos.item(self.scene.joint_qpos),
-            "joint_vel": self._qvel.item(self.scene.joint_dof),
-            "joint_vel_estimate": float(self._vel_estimate),
-            "grasped": self.n_finger_contacts >= self.config.min_finger_contacts,
-            "n_finger_contacts": int(self.n_finger_contacts),
-            "manipulability": self.controller.manipulability,
-            "force": float(self.force),
+            "reward_sk": np.float64(reward_sk),
+            "reward_sr": np.float64(reward_sr),
+            "joint_pos": np.float64(self._qpos.item(self.scene.joint_qpos)),
+            "joint_vel": np.float64(self._qvel.item(self.scene.joint_dof)),
+            "joint_vel_estimate": np.float64(self._vel_estimate),
+            "grasped": np.bool_(self.n_finger_contacts >= self.config.min_finger_contacts),
+            "n_finger_contacts": np.int64(self.n_finger_contacts),
+            "manipulability": np.float64(self.controller.manipulability),
+            "force": np.float64(self.force),
             "termination": termination,
-            "success": bool(success),
+            "success": np.bool_(success),
             "case": dict(self.case),
         }
 
