@@ -1,4 +1,5 @@
-"""Registers the four SwRL Gymnasium environments on `import swrl_rlpd`."""
+"""Registers the four SwRL Gymnasium environments, and their flat-action variants
+(`envs/flat_action.py`), on `import swrl_rlpd`."""
 
 from __future__ import annotations
 
@@ -9,6 +10,13 @@ ENV_IDS = {
     "swrl_rlpd/LeverValve-v0": "lever",
     "swrl_rlpd/Door-v0": "door",
     "swrl_rlpd/Drawer-v0": "drawer",
+}
+# the same envs with one Box action [force, S_R accelerations]
+FLAT_ENV_IDS = {
+    "swrl_rlpd/HandwheelValveFlat-v0": "handwheel",
+    "swrl_rlpd/LeverValveFlat-v0": "lever",
+    "swrl_rlpd/DoorFlat-v0": "door",
+    "swrl_rlpd/DrawerFlat-v0": "drawer",
 }
 
 
@@ -21,3 +29,6 @@ def register_envs() -> None:
             entry_point="swrl_rlpd.envs.articulated_env:ArticulatedEnv",
             kwargs={"object_name": object_name},
         )
+    for env_id, object_name in FLAT_ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point="swrl_rlpd.envs.flat_action:make_flat_env", kwargs={"object_name": object_name})

@@ -3,7 +3,7 @@
 - the policies each trainer learns (`POLICIES`) and their TensorDict keys (`KEYS`): `sk` (the
   discrete force index, R_SK), `sr` (the S_R accelerations, R_SR), `joint` (the vanilla baseline's
   one continuous action [force, redundant], R_SK + R_SR);
-- the vanilla baseline's force mapping: the force coordinate u in [-1, 1] maps to the K indices by
+- the vanilla baseline's force mapping (defined in `envs/flat_action.py`): the force coordinate u in [-1, 1] maps to the K indices by
   equal bins, index = min(floor((u + 1) / 2 * K), K - 1); a force index enters its buffer as the
   bin centre -1 + (2 i + 1) / K;
 - `build_agents` (one TQC agent per policy), `SwRLPolicy` (acting; a missing S_K policy is the
@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from pathlib import Path
 from typing import Optional
 
@@ -25,20 +24,12 @@ import torch
 
 from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.envs.flat_action import continuous_to_force_index, force_index_to_continuous  # noqa: F401  (swrl.py imports them from here)
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 # trainer -> the policies it trains
 POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
-
-
-# --- the vanilla baseline's force mapping --------------------------------------------------------
-def continuous_to_force_index(u: float, n: int) -> int:
-    return int(min(max(math.floor((float(u) + 1.0) / 2.0 * n), 0), n - 1))
-
-
-def force_index_to_continuous(index: torch.Tensor, n: int) -> torch.Tensor:
-    return -1.0 + (2.0 * index.to(torch.float32) + 1.0) / n
 
 
 # --- policies: keys, spaces, agents ------------------------------------------------------------
