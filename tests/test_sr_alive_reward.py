@@ -12,20 +12,20 @@ import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.envs.articulated_env import EnvConfig
-from swrl_rlpd.envs.rewards import PROGRESS_FRACTION, alive_bonus, relabel_alive
+from swrl_rlpd.envs.rewards import PROGRESS_FRACTION, alive_gate, relabel_alive
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 BAND = (0.7, 0.8)
 
 
-def test_alive_bonus_modes():
-    assert alive_bonus(0.0, BAND, "always") == 1.0
-    assert alive_bonus(0.0, BAND, "progress") == 0.0
-    assert alive_bonus(-1.0, BAND, "progress") == 0.0  # turning backwards is not progress
-    assert alive_bonus(PROGRESS_FRACTION * BAND[0] + 1e-6, BAND, "progress") == 1.0
+def test_alive_gate_modes():
+    assert alive_gate(0.0, BAND, "always") == 1.0
+    assert alive_gate(0.0, BAND, "progress") == 0.0
+    assert alive_gate(-1.0, BAND, "progress") == 0.0  # turning backwards is not progress
+    assert alive_gate(PROGRESS_FRACTION * BAND[0] + 1e-6, BAND, "progress") == 1.0
     with pytest.raises(ValueError, match="always, progress"):
-        alive_bonus(0.0, BAND, "sometimes")
+        alive_gate(0.0, BAND, "sometimes")
     with pytest.raises(ValueError, match="sr_alive"):
         gym.make("swrl_rlpd/HandwheelValve-v0", config=EnvConfig(sr_alive="sometimes"))
 
@@ -48,7 +48,8 @@ def test_relabelled_always_rewards_equal_the_progress_env():
     np.testing.assert_allclose(relabelled, progress[:, 0], atol=1e-9)
     stalled = always[:, 2] < PROGRESS_FRACTION * BAND[0]
     assert stalled.any() and (~stalled).any()  # the ramp-up stalls, then the valve turns
-    assert np.all(progress[stalled, 0] <= 0.0) and np.all(progress[~stalled, 0] > 0.0)
+    np.testing.assert_array_equal(progress[stalled, 0], 0.0)
+    np.testing.assert_array_equal(progress[~stalled, 0], always[~stalled, 0])
 
 
 def test_failure_steps_keep_the_terminal_reward():
@@ -56,6 +57,10 @@ def test_failure_steps_keep_the_terminal_reward():
     sk = np.array([0.0, -100.0, 1.0])
     vel = np.array([0.0, 0.0, 0.75])
     np.testing.assert_array_equal(relabel_alive(sr, sk, vel, BAND, "progress", -100.0), [0.0, -100.0, 0.9])
+    torch.testing.assert_close(
+        relabel_alive(torch.tensor(sr), torch.tensor(sk), torch.tensor(vel), BAND, "progress", -100.0),
+        torch.tensor([0.0, -100.0, 0.9], dtype=torch.float64),
+    )
 
 
 def test_trainer_relabels_its_offline_rows(tmp_path):
@@ -73,7 +78,7 @@ def test_trainer_relabels_its_offline_rows(tmp_path):
     failed = data["next", schema.TD_REWARD_SK].reshape(-1) == -100.0
     assert bool(stalled.any())
     torch.testing.assert_close(rewards["progress"][~stalled], rewards["always"][~stalled])
-    torch.testing.assert_close(rewards["progress"][stalled & ~failed], rewards["always"][stalled & ~failed] - 1.0)
+    torch.testing.assert_close(rewards["progress"][stalled & ~failed], torch.zeros(int((stalled & ~failed).sum())))
     # the preset carries the setting when the flag is not given
     run = SwRLConfig(steps=10, out=str(tmp_path / "preset"), preset="cpu-progress", quiet=True)
     assert SwRLTrainer("swrl", run, agent_config_for("cpu-progress", **tiny)).env.unwrapped.config.sr_alive == "progress"

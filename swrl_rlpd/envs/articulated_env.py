@@ -25,7 +25,7 @@ from swrl_rlpd.envs.grasp import choose_grasp, solve_ik, usable_start
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
 from swrl_rlpd.envs.rewards import (
-    SR_ALIVE_MODES, alive_bonus, collision_penalty, contact_classes, joint_limit_reached, redundant_reward, velocity_reward,
+    SR_ALIVE_MODES, alive_gate, collision_penalty, contact_classes, joint_limit_reached, redundant_reward, velocity_reward,
 )
 from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, TAU_MAX, RobotIndices
 from swrl_rlpd.envs.scene import CAMERA, build_scene
@@ -74,7 +74,7 @@ class EnvConfig:
     # rewards and terminations
     k1: float = 1.0
     k2: float = 0.1
-    sr_alive: str = "always"  # when R_SR's constant 1 is paid: "always" (paper) or "progress" (rewards.py)
+    sr_alive: str = "always"  # when R_SR is paid: "always" (paper) or "progress" (rewards.py)
     terminal_reward: float = -100.0
     joint_limit_threshold: float = 0.98  # normalised |q| that ends the episode
     near_limit_threshold: float = 0.92  # normalised |q| where the Manual rule backs off
@@ -287,8 +287,8 @@ class ArticulatedEnv(gym.Env):
             for new, old in zip(redundant, self._prev_redundant):
                 change += abs(new - old)
             reward_sk = velocity_reward(vel_true, self.velocity_band)
-            alive = alive_bonus(vel_true, self.velocity_band, cfg.sr_alive)
-            reward_sr = redundant_reward(change, collision_penalty(forces), cfg.k1, cfg.k2, alive)
+            gate = alive_gate(vel_true, self.velocity_band, cfg.sr_alive)
+            reward_sr = redundant_reward(change, collision_penalty(forces), cfg.k1, cfg.k2, gate)
             if joint_limit_reached(self._newest[obs_layout.Q_NORM].tolist(), cfg.joint_limit_threshold):
                 termination = "joint_limit"
             elif self._no_grasp_steps >= cfg.grasp_lost_steps:

@@ -11,13 +11,17 @@ terminal reward instead; the time limit is a truncation, not a failure. Reaching
 end stop in the opening direction ("object_limit") ends the episode as a success: terminated (the
 object cannot move further, so there is nothing to bootstrap) with the ordinary step rewards.
 
-The constant 1 of R_SR pays the S_R policy for keeping the task going ("maintaining the task for
-as long as possible", the paper). `EnvConfig.sr_alive` says when it is paid:
+R_SR pays the S_R policy for keeping the task going ("maintaining the task for as long as
+possible", the paper). `EnvConfig.sr_alive` says when it is paid:
 - "always" (the paper's formula): every step, so a stalled object (the force cut near a joint
   limit, nothing turns) earns the S_R policy as much as a turning one, with no risk of a failure
   termination;
-- "progress" (a named setting): only on steps where the object moves in its opening direction at
-  least PROGRESS_FRACTION of the velocity band's lower edge, so stalling earns nothing.
+- "progress" (a named setting): R_SR is multiplied by a gate that is 1 on steps where the object
+  moves in its opening direction at least PROGRESS_FRACTION of the velocity band's lower edge and
+  0 otherwise, so a stall earns nothing. The gate multiplies the whole reward rather than only its
+  constant: with exploration noise the penalties alone are about -0.4 per step, and a stall paid
+  that much makes a failure termination the better deal (measured: episodes ended by grasp loss
+  or joint limit within 200 steps).
 """
 
 from __future__ import annotations
@@ -39,8 +43,8 @@ SR_ALIVE_MODES = ("always", "progress")
 PROGRESS_FRACTION = 0.5
 
 
-def alive_bonus(velocity: float, band: tuple[float, float], mode: str) -> float:
-    """R_SR's constant term for a step that ended with the object at `velocity` (see the module doc)."""
+def alive_gate(velocity: float, band: tuple[float, float], mode: str) -> float:
+    """R_SR's factor for a step that ended with the object at `velocity` (see the module doc)."""
     if mode == "always":
         return 1.0
     if mode == "progress":
@@ -48,8 +52,8 @@ def alive_bonus(velocity: float, band: tuple[float, float], mode: str) -> float:
     raise ValueError(f"sr_alive must be one of {', '.join(SR_ALIVE_MODES)}, got {mode!r}")
 
 
-def redundant_reward(action_change_l1: float, collision_penalty: float, k1: float, k2: float, alive: float = 1.0) -> float:
-    return alive - k1 * action_change_l1 - k2 * collision_penalty
+def redundant_reward(action_change_l1: float, collision_penalty: float, k1: float, k2: float, gate: float = 1.0) -> float:
+    return gate * (1.0 - k1 * action_change_l1 - k2 * collision_penalty)
 
 
 def relabel_alive(reward_sr, reward_sk, velocity, band: tuple[float, float], mode: str, terminal_reward: float):
@@ -59,10 +63,10 @@ def relabel_alive(reward_sr, reward_sk, velocity, band: tuple[float, float], mod
     if mode == "always":
         return reward_sr
     if mode != "progress":
-        alive_bonus(0.0, band, mode)  # raises the named error
-    moving = (velocity >= PROGRESS_FRACTION * band[0]) * 1.0
+        alive_gate(0.0, band, mode)  # raises the named error
+    moving = velocity >= PROGRESS_FRACTION * band[0]
     failed = reward_sk == terminal_reward
-    return reward_sr + (~failed) * (moving - 1.0)
+    return reward_sr * (moving | failed)
 
 
 def contact_classes(robot_geom: np.ndarray, finger_geom: np.ndarray, object_geom: np.ndarray) -> np.ndarray:

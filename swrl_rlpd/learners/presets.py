@@ -8,7 +8,7 @@
   let it learn within ~1e4 updates (why: the comment at PRESETS).
 - `cpu-bc`: the named variant that makes the Manual data count: `cpu` plus behaviour cloning on
   the S_K actor's offline rows.
-- `cpu-progress`: `cpu-bc` with R_SR's constant paid only while the object moves (a task variant,
+- `cpu-progress`: `cpu-bc` with R_SR paid only while the object moves (a task variant,
   `sr_alive="progress"`: the S_R policy is paid for keeping the object moving, not for a stall).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
@@ -53,8 +53,8 @@ PRESETS: dict[str, dict] = {
 # alone carries the Manual force choices to the actor only through value differences that are
 # small against critic noise at this budget; the S_R policy keeps the plain TQC actor.
 PRESETS["cpu-bc"] = {**PRESETS["cpu"], "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=1.0)}}
-# The named task variant for the S_R policy (issue: the force policy): `cpu-bc` trained with R_SR's
-# constant paid only while the object moves (`sr_alive="progress"`, envs/rewards.py). With the
+# The named task variant for the S_R policy (issue: the force policy): `cpu-bc` trained with R_SR
+# reward paid only while the object moves (`sr_alive="progress"`, envs/rewards.py). With the
 # paper's R_SR a stalled valve pays the S_R policy as well as a turning one and risks no failure
 # termination, so the S_R policy learns to steer a joint past the near-limit threshold, where the
 # force is cut and the valve stops (results/table1_cpubc_100k_valves/).

@@ -115,7 +115,7 @@ class SwRLConfig:
     )
     sr_alive: Optional[str] = dataclasses.field(
         default=None,
-        metadata={"help": "when R_SR's constant 1 is paid: 'always' (the paper) or 'progress' (only while the object "
+        metadata={"help": "when R_SR is paid: 'always' (the paper) or 'progress' (only while the object "
                   "moves; envs/rewards.py); the offline rows are relabelled to match (default from the preset)"},
     )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
