@@ -8,9 +8,9 @@ Method, per object (its default case, so every round compiles the same scene):
   warm start, ...) is saved; right after the episode, a second MjData of the same model is set to
   each saved state in turn and advanced by the policy step's ticks with plain `mj_step` (the
   torques held at their last value, no controller, no Python in between). Env and physics thus
-  alternate round by round on the same scene and states. (Alternating them step by step instead
-  was tried: each evicts the other's data from the caches, which slows the physics by 1-2 % and so
-  flatters the env; here the bound runs with warm caches, as physics alone would.)
+  alternate round by round on the same scene and states, so the bound runs with warm caches, as
+  physics alone would (step-by-step alternation evicts each side's data from the caches:
+  docs/design_notes.md).
 - Clock: CPU time of the measuring thread (`time.thread_time`), which leaves out time spent waiting
   for a core on a busy machine; both sides pay the same timer calls.
 - Figures: each object reports its median round (by ratio), so one disturbed round cannot move

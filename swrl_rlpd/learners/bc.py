@@ -16,11 +16,7 @@ newest frame's velocity estimate and joint positions, and the data crowd around 
 - the newest frame also goes straight to the MLP, beside the LSTM features;
 - Gaussian noise on the scaled inputs during training (`obs_noise`) blurs the small per-episode
   details (case parameters) that a net otherwise memorises to tell its few episodes apart.
-Held-out force accuracy on the default split (measured, LSTM 64 / MLP 64x64, batch 128, lr 3e-3,
-as in tests/test_learners_bc.py): datasets/handwheel_manual 0.67 before these changes, 0.95 now
-(0.95-0.96 over three inits); datasets/lever_manual 0.94. The BCConfig defaults (256 units) give
-0.92 and 0.94. Other episode splits (`seed`) give 0.81-0.89 on the handwheel and 0.83-0.93 on
-the lever: with 8 training episodes, what a held-out pair of episodes looks like matters.
+Held-out force accuracy with these settings: docs/design_notes.md (BC).
 """
 
 from __future__ import annotations
