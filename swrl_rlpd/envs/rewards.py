@@ -20,8 +20,7 @@ possible", the paper). `EnvConfig.sr_alive` says when it is paid:
   moves in its opening direction at least PROGRESS_FRACTION of the velocity band's lower edge and
   0 otherwise, so a stall earns nothing. The gate multiplies the whole reward rather than only its
   constant: with exploration noise the penalties alone are about -0.4 per step, and a stall paid
-  that much makes a failure termination the better deal (measured: episodes ended by grasp loss
-  or joint limit within 200 steps).
+  that makes a failure termination the better deal (docs/design_notes.md).
 """
 
 from __future__ import annotations
