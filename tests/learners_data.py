@@ -14,6 +14,7 @@ import numpy as np
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.envs.flat_action import flatten_action
 from swrl_rlpd.envs.observation import FRAME_SIZE, JOINT_VEL_ESTIMATE
 
 BAND = (0.7, 0.8)
@@ -72,6 +73,7 @@ def make_dataset(
                 schema.OBJECT_JOINT_VEL: np.array([frames[t, 26]], dtype=np.float32),
                 schema.CASE_PARAMS: np.array([0.1], dtype=np.float32),
             }
+            values[schema.ACTION] = flatten_action(values[schema.ACTION_FORCE][0], values[schema.ACTION_REDUNDANT], 4)
             frame = {k: v for k, v in values.items() if k in features}
             frame["task"] = "turn the handwheel valve"
             ds.add_frame(frame)

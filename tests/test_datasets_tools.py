@@ -18,7 +18,7 @@ from swrl_rlpd.datasets.hdf5 import export_hdf5, import_hdf5
 from swrl_rlpd.datasets.info import dataset_summary
 from swrl_rlpd.datasets.merge import merge_datasets
 from swrl_rlpd.datasets.publish import publish
-from swrl_rlpd.datasets.validate import validate_dataset
+from swrl_rlpd.datasets.validate import dataset_warnings, validate_dataset
 
 ENV = f"fake_articulated_env:{fake_articulated_env.ENV_ID}"
 
@@ -45,6 +45,41 @@ def _rewrite_data(root, edit):
 
 def test_fresh_dataset_is_valid(dataset):
     assert validate_dataset(dataset) == []
+
+
+def test_the_flat_action_is_the_bin_centre_then_the_redundant_columns(dataset):
+    frames = lerobot_io.read_frames(dataset)
+    centres = -1.0 + (2.0 * frames[schema.ACTION_FORCE][:, 0] + 1.0) / 4
+    assert frames[schema.ACTION].dtype == np.float32
+    assert np.array_equal(frames[schema.ACTION][:, 0], centres.astype(np.float32))
+    assert np.array_equal(frames[schema.ACTION][:, 1:], frames[schema.ACTION_REDUNDANT])
+
+
+def test_validate_reports_a_flat_action_that_disagrees_with_the_split_columns(copy):
+    def shift(table):
+        i = table.column_names.index(schema.ACTION)
+        rows = table.column(i).to_pylist()
+        rows[7][0] += 0.5
+        return table.set_column(i, schema.ACTION, pa.array(rows, type=table.schema.field(i).type))
+
+    _rewrite_data(copy, shift)
+    assert validate_dataset(copy) == [
+        "feature 'action' disagrees with 'action.force' and 'action.redundant' on 1 frames, first at index 7 "
+        "(episode 0, frame 7): it must be [bin centre of the force index among 4 choices, the S_R accelerations]"
+    ]
+
+
+def test_validate_warns_when_the_collection_meta_is_missing(copy, capsys):
+    from swrl_rlpd.cli import main
+
+    assert dataset_warnings(copy) == []
+    (copy / lerobot_io.COLLECTION_META).unlink()
+    (warning,) = dataset_warnings(copy)
+    assert warning.startswith("meta/swrl_rlpd.json is missing (tools such as lerobot-edit-dataset drop it)")
+    assert validate_dataset(copy) == []  # still a valid dataset: only less traceable
+    assert main(["dataset", "validate", str(copy)]) == 0
+    out = capsys.readouterr().out
+    assert f"{copy}: warning: meta/swrl_rlpd.json is missing" in out and f"{copy}: valid" in out
 
 
 def test_validate_reports_a_nan_with_its_place(copy):

@@ -114,7 +114,7 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
     obs, info = env.reset(seed=seed)
     policy.reset()
     features = schema.lerobot_features(base.n_redundant, case_keys)
-    rows: dict[str, list] = {name: [] for name in features}
+    rows: dict[str, list] = {name: [] for name in features if name != schema.ACTION}
     done = False
     while not done:
         action = policy.act(obs)
@@ -135,7 +135,9 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
         rows[schema.OBJECT_JOINT_VEL].append([info["joint_vel"]])
         rows[schema.CASE_PARAMS].append([info["case"][k] for k in case_keys])
         obs = next_obs
-    return {name: np.asarray(rows[name], dtype=features[name]["dtype"]) for name in features}
+    episode = {name: np.asarray(values, dtype=features[name]["dtype"]) for name, values in rows.items()}
+    episode[schema.ACTION] = schema.flat_action_column(episode, int(base.action_space["force"].n))
+    return episode
 
 
 # --- worker processes: one env and one policy each ------------------------------------------------
@@ -306,6 +308,7 @@ def _record_collection(root: Path, config: CollectConfig, base, policy_factory, 
         object_name=str(base.object_name),
         task=lerobot_io.task_for(str(base.object_name)),
         n_redundant=int(base.n_redundant),
+        n_force=int(base.action_space["force"].n),
         case_keys=list(base.case_keys),
         controller=f"{policy_factory.__module__}.{policy_factory.__qualname__}",
     )

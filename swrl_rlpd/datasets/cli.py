@@ -14,8 +14,10 @@ def _info(args) -> int:
 
 
 def _validate(args) -> int:
-    from swrl_rlpd.datasets.validate import validate_dataset
+    from swrl_rlpd.datasets.validate import dataset_warnings, validate_dataset
 
+    for warning in dataset_warnings(args.path):
+        print(f"{args.path}: warning: {warning}")
     problems = validate_dataset(args.path)
     if problems:
         print(f"{args.path}: {len(problems)} problem(s):")

@@ -1,20 +1,24 @@
-"""LeRobot dataset <-> HDF5 in the robomimic layout, losslessly.
+"""LeRobot dataset <-> HDF5 in robomimic's dataset layout (robomimic 0.3), losslessly.
 
-    data                      attrs: total, env_args (JSON: env_name, env_kwargs, type), fps,
-                                     robot_type, features (JSON, the LeRobot features), tasks (JSON),
-                                     collection (JSON, meta/swrl_rlpd.json incl. case keys)
+    data                      attrs: total, env_args (JSON: env_name = the env id, env_kwargs,
+                                     type = 2, robomimic's EnvType.GYM_TYPE: a Gymnasium id),
+                                     fps, robot_type, features (JSON, the LeRobot features),
+                                     tasks (JSON), collection (JSON, meta/swrl_rlpd.json)
     data/demo_<i>             attrs: num_samples, task, episode_index
         obs/state             observation.state        (T, 27)
         obs/object_joint_pos  object.joint_pos         (T,)
         obs/object_joint_vel  object.joint_vel         (T,)
         obs/case_params       case.params              (T, K)  (names in the features attribute)
         next_obs/state        next.observation.state   (T, 27)
-        actions               [action.force, action.redundant...] as float32 (T, 1 + n_R)
+        actions               the flat `action`: [force bin centre in [-1, 1], S_R...] float32 (T, 1 + n_R)
         rewards, dones        next.reward, next.done   (T,)
         reward_sk, reward_sr, terminated, truncated, success      the other next.* columns (T,)
+    mask/train, mask/valid    demo names (bytes), robomimic's filter keys: the last
+                              VALID_FRACTION of the demos (at least one, when there are two or
+                              more) are `valid`, the rest `train`
 
-The force index is stored as float32 in `actions` (robomimic wants one action array); indices are
-small integers, so they come back exactly. Everything else keeps its dtype.
+`actions` holds the force as its bin centre (envs/flat_action.py), so a tanh policy can produce it
+and the centre maps back to the same index; import recovers action.force from it exactly.
 """
 
 from __future__ import annotations
@@ -25,8 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from swrl_rlpd.datasets import lerobot_io, schema
+from swrl_rlpd.envs.flat_action import continuous_to_force_index
 
-# feature -> path inside data/demo_<i> (the two action features share `actions`)
+# feature -> path inside data/demo_<i> (`actions` is the flat action; the split ones follow from it)
 PATHS = {
     schema.OBS_STATE: "obs/state",
     schema.OBJECT_JOINT_POS: "obs/object_joint_pos",
@@ -42,6 +47,14 @@ PATHS = {
     schema.SUCCESS: "success",
 }
 ACTIONS = "actions"
+GYM_TYPE = 2  # robomimic's EnvType.GYM_TYPE: create_env_from_metadata builds the env with gym.make
+VALID_FRACTION = 0.1  # robomimic's own default split (split_train_val_from_hdf5)
+
+
+def _train_valid_split(n_demos: int) -> tuple[list[str], list[str]]:
+    names = [f"demo_{i}" for i in range(n_demos)]
+    n_valid = max(1, round(VALID_FRACTION * n_demos)) if n_demos > 1 else 0
+    return names[: n_demos - n_valid], names[n_demos - n_valid :]
 
 
 def _squeeze(values: np.ndarray, shape) -> np.ndarray:
@@ -58,7 +71,7 @@ def export_hdf5(root: str | Path, out: str | Path) -> int:
         raise FileExistsError(f"{out} already exists: export-hdf5 does not overwrite; remove it or choose another file")
     info = lerobot_io.read_info(root)
     features = lerobot_io.user_features(info["features"])
-    missing = sorted((set(PATHS) | {schema.ACTION_FORCE, schema.ACTION_REDUNDANT}) - set(features))
+    missing = sorted((set(PATHS) | {schema.ACTION}) - set(features))
     if missing:
         raise ValueError(f"{root}: not a swrl_rlpd dataset, features {missing} are missing")
     tasks = lerobot_io.read_tasks(root)
@@ -74,17 +87,14 @@ def export_hdf5(root: str | Path, out: str | Path) -> int:
             demo.attrs["episode_index"] = int(episode["episode_index"][0])
             for name, path in PATHS.items():
                 demo.create_dataset(path, data=_squeeze(episode[name], features[name]["shape"]))
-            actions = np.concatenate(
-                [episode[schema.ACTION_FORCE].astype(np.float32), episode[schema.ACTION_REDUNDANT]], axis=1
-            )
-            demo.create_dataset(ACTIONS, data=actions)
+            demo.create_dataset(ACTIONS, data=episode[schema.ACTION])
             n_demos += 1
         data.attrs["total"] = int(info["total_frames"])
         data.attrs["env_args"] = json.dumps(
             {
                 "env_name": collection.get("env_id", ""),
                 "env_kwargs": collection.get("env_kwargs", {}),
-                "type": "gymnasium",
+                "type": GYM_TYPE,
             }
         )
         data.attrs["fps"] = int(info["fps"])
@@ -92,6 +102,8 @@ def export_hdf5(root: str | Path, out: str | Path) -> int:
         data.attrs["features"] = json.dumps(features)
         data.attrs["tasks"] = json.dumps(tasks)
         data.attrs["collection"] = json.dumps(collection)
+        for key, names in zip(("train", "valid"), _train_valid_split(n_demos)):
+            f.create_dataset(f"mask/{key}", data=np.array(names, dtype="S"))
     return n_demos
 
 
@@ -121,13 +133,15 @@ def import_hdf5(h5_path: str | Path, root: str | Path) -> int:
         features = json.loads(data.attrs["features"])
         for ft in features.values():
             ft["shape"] = tuple(ft["shape"])
+        n_force = schema.n_force(json.loads(data.attrs["collection"]))
         dataset = lerobot_io.create_dataset(root, features)
         try:
             for name in _demo_names(data):
                 demo = data[name]
                 episode = {feat: demo[path][()] for feat, path in PATHS.items()}
                 actions = demo[ACTIONS][()]
-                episode[schema.ACTION_FORCE] = np.rint(actions[:, :1]).astype(np.int64)
+                episode[schema.ACTION] = actions
+                episode[schema.ACTION_FORCE] = np.array([[continuous_to_force_index(u, n_force)] for u in actions[:, 0]])
                 episode[schema.ACTION_REDUNDANT] = actions[:, 1:]
                 lerobot_io.write_episode(dataset, episode, str(demo.attrs["task"]))
         finally:

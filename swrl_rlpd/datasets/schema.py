@@ -10,6 +10,13 @@ LeRobot frame (one per policy step, 100 fps):
                                             left-padded with frame 0 as the env does at reset;
 - `action.force`             int64   (1,)   index into the env's delta-F choices;
 - `action.redundant`         float32 (n_R,) S_R accelerations in [-1, 1];
+- `action`                   float32 (1 + n_R,) the same action flat, for third-party code that
+                                            looks for exactly `action` (LeRobot's policies and RL
+                                            buffer): [bin centre of action.force in [-1, 1],
+                                            action.redundant...], the mapping of
+                                            envs/flat_action.py over the env's K force choices
+                                            (`n_force` in meta/swrl_rlpd.json); always derived
+                                            from the two split columns (`flat_action_column`);
 - `next.reward`, `next.reward_sk`, `next.reward_sr`   float32 (1,);
 - `next.done`, `next.terminated`, `next.truncated`, `next.success`   bool (1,);
 - `object.joint_pos`, `object.joint_vel`              float32 (1,) true object joint state;
@@ -24,6 +31,10 @@ TensorDict transition (what replay buffers store and learners read), batch dims 
 
 from __future__ import annotations
 
+import numpy as np
+
+from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.envs.flat_action import flatten_action
 from swrl_rlpd.envs.observation import FRAME_SIZE
 
 # LeRobot feature names
@@ -31,6 +42,7 @@ OBS_STATE = "observation.state"
 NEXT_OBS_STATE = "next.observation.state"
 ACTION_FORCE = "action.force"
 ACTION_REDUNDANT = "action.redundant"
+ACTION = "action"
 REWARD = "next.reward"
 REWARD_SK = "next.reward_sk"
 REWARD_SR = "next.reward_sr"
@@ -83,6 +95,11 @@ def lerobot_features(n_redundant: int, case_keys: list[str] | tuple[str, ...]) -
             "shape": (n_redundant,),
             "names": [f"xddot_R{i}" for i in range(n_redundant)],
         },
+        ACTION: {
+            "dtype": "float32",
+            "shape": (1 + n_redundant,),
+            "names": ["force_bin_centre"] + [f"xddot_R{i}" for i in range(n_redundant)],
+        },
         REWARD: _scalar("float32", "reward"),
         REWARD_SK: _scalar("float32", "reward_sk"),
         REWARD_SR: _scalar("float32", "reward_sr"),
@@ -94,3 +111,14 @@ def lerobot_features(n_redundant: int, case_keys: list[str] | tuple[str, ...]) -
         OBJECT_JOINT_VEL: _scalar("float32", "joint_vel"),
         CASE_PARAMS: {"dtype": "float32", "shape": (len(case_keys),), "names": list(case_keys)},
     }
+
+
+def flat_action_column(episode: dict[str, np.ndarray], n_force: int) -> np.ndarray:
+    """The `action` column (T, 1 + n_R) of an episode's split action columns, K = `n_force` choices."""
+    return flatten_action(episode[ACTION_FORCE][:, 0], episode[ACTION_REDUNDANT], n_force)
+
+
+def n_force(collection_meta: dict) -> int:
+    """K, the force choices a dataset's `action` encodes: as its meta/swrl_rlpd.json records it, else
+    the env's default."""
+    return int(collection_meta.get("n_force", len(EnvConfig().force_deltas)))

@@ -4,7 +4,11 @@ Checks, each reported as one readable line naming the file, feature, episode or 
 metadata (format v3.0, fps), features against `schema.lerobot_features` (names, dtypes, shapes),
 every data file readable with the declared column types and widths, meta/stats.json present, no NaN or inf, totals and episode
 boundaries consistent with meta/episodes, frame indices and timestamps monotonic at 1/fps, and done
-flags consistent (done = terminated or truncated, set on the last frame of every episode only).
+flags consistent (done = terminated or truncated, set on the last frame of every episode only),
+and the flat `action` equal to what the split action columns give (schema.flat_action_column).
+
+Warnings (`dataset_warnings`) are what leaves the dataset usable but less traceable: a missing
+meta/swrl_rlpd.json (tools such as `lerobot-edit-dataset` write datasets without it).
 """
 
 from __future__ import annotations
@@ -111,6 +115,33 @@ def check_values(frames: dict, features: dict) -> list[str]:
     return problems
 
 
+def check_flat_action(frames: dict, n_force: int) -> list[str]:
+    if not all(k in frames for k in (schema.ACTION, schema.ACTION_FORCE, schema.ACTION_REDUNDANT)):
+        return []  # a missing feature is check_features' finding
+    expected = schema.flat_action_column(frames, n_force)
+    if expected.shape != frames[schema.ACTION].shape:
+        return []  # a wrong width is check_features' finding
+    bad_rows = np.flatnonzero((frames[schema.ACTION] != expected).any(axis=1))
+    if not len(bad_rows):
+        return []
+    return [
+        f"feature {schema.ACTION!r} disagrees with {schema.ACTION_FORCE!r} and {schema.ACTION_REDUNDANT!r} on "
+        f"{len(bad_rows)} frames, first at {_where(frames, bad_rows[0])}: it must be [bin centre of the force index "
+        f"among {n_force} choices, the S_R accelerations]"
+    ]
+
+
+def dataset_warnings(root: str | Path) -> list[str]:
+    """What is not wrong but worth knowing about the dataset at `root`."""
+    if not (Path(root) / lerobot_io.COLLECTION_META).is_file():
+        return [
+            f"{lerobot_io.COLLECTION_META} is missing (tools such as lerobot-edit-dataset drop it): the env id, "
+            f"case keys and seeds the data came from are unknown, and {schema.ACTION!r} is checked against the "
+            f"env's default {schema.n_force({})} force choices"
+        ]
+    return []
+
+
 def check_episodes(root: Path, frames: dict, info: dict) -> list[str]:
     """Totals, boundaries against meta/episodes, frame indices, timestamps, done flags."""
     import pyarrow.parquet as pq
@@ -199,5 +230,6 @@ def validate_dataset(root: str | Path) -> list[str]:
         return problems  # frame checks on a partial read would only repeat these findings
     frames = lerobot_io.frames_from_table(pa.concat_tables(tables))
     problems += check_values(frames, features)
+    problems += check_flat_action(frames, schema.n_force(lerobot_io.read_collection_meta(root)))
     problems += check_episodes(root, frames, info)
     return problems
