@@ -15,6 +15,7 @@ COMMANDS = {
     "eval": "swrl_rlpd.eval.cli",
     "report": "swrl_rlpd.eval.report_cli",
     "compare": "swrl_rlpd.eval.compare",
+    "plan": "swrl_rlpd.planning.cli",
     "bench": "swrl_rlpd.bench.cli",
     "demo": "swrl_rlpd.demo",
 }

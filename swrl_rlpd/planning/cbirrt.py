@@ -38,7 +38,7 @@ class PlannerConfig:
     tolerance: float = 1e-4  # |F(x)| every planned state satisfies (m and rad; constraint.py)
     delta: float = 0.05  # ProjectedStateSpace step between projected states (ambient units, rad)
     joint_limit: float = 0.92  # normalised |q| bound on the arm (the env's near-limit threshold)
-    target: float | None = None  # object coordinate the goal region starts at; None: reach_probe
+    target: float | None = None  # how far past the start the goal region begins (rad or m); None: reach_probe
     probe_step: float = 0.05  # rad or m per step of the reach probe
     goal_band: float = 0.1  # goal samples draw the object coordinate from [target, target + band]
     simplify_time: float = 1.0  # s of OMPL path simplification after a solution (0: none)
@@ -50,7 +50,7 @@ class PlanResult:
     success: bool
     status: str  # OMPL's planner status
     planning_time_s: float
-    target: float  # object coordinate of the goal region's start
+    target: float  # object coordinate where the goal region begins
     path: np.ndarray  # (N, 8) states (arm q, object coordinate); empty on failure
     path_length: float  # ambient (joint-space) length of the path
     reversals: int  # direction reversals of the object joint along the path
@@ -168,7 +168,7 @@ def plan(held: HeldGrasp, config: PlannerConfig, seed: int = 0) -> PlanResult:
         raise ValueError(f"the start state is invalid (outside the bounds, off the grasp or in collision): {held.start.tolist()}")
     # a given target seeds the goal samples from the start posture
     first = held.start if config.target is not None else reach_probe(held, checker, config.probe_step)
-    target = float(first[N_ARM]) if config.target is None else float(config.target)
+    target = float(first[N_ARM]) if config.target is None else float(held.start[N_ARM] + config.target)
     if not held.start[N_ARM] < target <= high_o:
         raise ValueError(f"target {target:.4g} must lie above the start {held.start[N_ARM]:.4g} and within the "
                          f"object's bound {high_o:.4g}")

@@ -84,11 +84,9 @@ class HeldGrasp:
         out[3:] = 0.5 * np.cross(grot.T, rot.T).sum(axis=0)
 
     def jacobian(self, x, out: np.ndarray) -> None:
-        pos, rot = self.tcp_world(x)
+        _, rot = self.tcp_world(x)
         gpos, grot = self.grasp_world(x[N_ARM])
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_jacSite(self.model, self.data, self._jac[:3], self._jac[3:], self.robot.tcp_site)
-        j = self._jac[:, self.robot.arm_dof]
+        j = self._arm_jacobian()
         # d/dt (g_i x r_i) with r_i' = w x r_i and g_i' = w_g x g_i, summed over the three columns
         dots = np.einsum("ij,ij->j", grot, rot)
         d_tcp = 0.5 * (dots.sum() * np.eye(3) - rot @ grot.T)
@@ -101,6 +99,17 @@ class HeldGrasp:
         else:
             out[:3, N_ARM] = -self.axis_w
             out[3:, N_ARM] = 0.0
+
+    def _arm_jacobian(self) -> np.ndarray:
+        """The TCP's world Jacobian (v, w) over the arm joints at the state last set."""
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_jacSite(self.model, self.data, self._jac[:3], self._jac[3:], self.robot.tcp_site)
+        return self._jac[:, self.robot.arm_dof]
+
+    def tcp_twist(self, x, qdot) -> np.ndarray:
+        """The TCP twist (v, w, world) of arm joint velocities qdot at state x."""
+        self._set(x)
+        return self._arm_jacobian() @ np.asarray(qdot, dtype=float)
 
     def in_collision(self, x) -> bool:
         """Whether any robot geom penetrates anything other than the grasp (finger vs object)."""

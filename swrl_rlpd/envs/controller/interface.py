@@ -180,6 +180,15 @@ class ControllerBase(abc.ABC):
         kp, kd = _gains(kp, kd)
         self._core.set_gains(kp.tolist(), kd.tolist())
 
+    def set_nullspace(self, kp: float, kd: float, posture) -> None:
+        """The joint-space pull toward `posture` (7 joint positions, rad) with gains kp (N m/rad) and
+        kd (N m s/rad), applied in the null space of the task (a planned path's self-motion)."""
+        posture = _vector("posture", posture, 7)
+        for name, gain in (("kp", kp), ("kd", kd)):
+            if not math.isfinite(gain) or gain < 0:
+                raise ValueError(f"{name} must be finite and >= 0, got {gain!r}")
+        self._core.set_nullspace(float(kp), float(kd), posture.tolist())
+
     def set_target(self, pos, quat, vel, force, n_ticks: int) -> None:
         """Pose (quat w, x, y, z), twist (v, w) and wrench (f, m) in {O}, reached after n_ticks."""
         args = (
