@@ -7,7 +7,10 @@ import torch
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.envs.flat_action import (
-    FlatActionWrapper, continuous_to_force_index, flatten_action, force_index_to_continuous,
+    FlatActionWrapper,
+    continuous_to_force_index,
+    flatten_action,
+    force_index_to_continuous,
 )
 from swrl_rlpd.envs.registration import FLAT_ENV_IDS
 

@@ -124,21 +124,21 @@ def check_flat_action(frames: dict, n_force: int) -> list[str]:
     bad_rows = np.flatnonzero((frames[schema.ACTION] != expected).any(axis=1))
     if not len(bad_rows):
         return []
-    return [
+    return [(
         f"feature {schema.ACTION!r} disagrees with {schema.ACTION_FORCE!r} and {schema.ACTION_REDUNDANT!r} on "
         f"{len(bad_rows)} frames, first at {_where(frames, bad_rows[0])}: it must be [bin centre of the force index "
         f"among {n_force} choices, the S_R accelerations]"
-    ]
+    )]
 
 
 def dataset_warnings(root: str | Path) -> list[str]:
     """What is not wrong but worth knowing about the dataset at `root`."""
     if not (Path(root) / lerobot_io.COLLECTION_META).is_file():
-        return [
+        return [(
             f"{lerobot_io.COLLECTION_META} is missing (tools such as lerobot-edit-dataset drop it): the env id, "
             f"case keys and seeds the data came from are unknown, and {schema.ACTION!r} is checked against the "
             f"env's default {schema.n_force({})} force choices"
-        ]
+        )]
     return []
 
 
