@@ -79,9 +79,10 @@ def arm_bounds(joint_limit: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def object_bounds(held: HeldGrasp) -> tuple[float, float]:
-    if held.object_range is not None:
-        return held.object_range
     theta0 = float(held.start[N_ARM])
+    if held.object_range is not None:
+        # the closed door rests a fraction of a millimetre inside its stop's soft contact
+        return min(held.object_range[0], theta0), held.object_range[1]
     return theta0 - UNLIMITED_BACK, theta0 + UNLIMITED_FORWARD
 
 
