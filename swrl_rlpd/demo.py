@@ -22,9 +22,9 @@ import time
 from pathlib import Path
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
+from swrl_rlpd.datasets.shipped import SHIPPED_ROOT
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
-SHIPPED_DATASET = Path(__file__).resolve().parents[1] / "datasets" / "handwheel_manual"
 MARKER = "demo.json"  # written into --out, so a rerun only ever deletes a folder the demo made
 
 
@@ -34,7 +34,7 @@ class DemoConfig:
     steps: int = dataclasses.field(default=15_000, metadata={"help": "SwRL env steps"})
     cases: int = dataclasses.field(default=6, metadata={"help": "evaluation cases (drawn from the ranges)"})
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
-    dataset: str = dataclasses.field(default=str(SHIPPED_DATASET), metadata={"help": "Manual LeRobot dataset"})
+    dataset: str = dataclasses.field(default=str(SHIPPED_ROOT / "handwheel_manual"), metadata={"help": "Manual LeRobot dataset"})
     collect_episodes: int = dataclasses.field(default=4, metadata={"help": "episodes to collect if the dataset is missing"})
     preset: str = dataclasses.field(default="cpu-bc", metadata={"help": "SwRL preset (see `train swrl --help`)"})
     seed: int = 0
@@ -63,7 +63,7 @@ def _dataset(config: DemoConfig, out: Path) -> str:
 
 def run_demo(config: DemoConfig) -> Path:
     # imported here so that `swrl-rlpd --help` does not load torch and MuJoCo
-    from swrl_rlpd.envs.cases import evaluation_cases
+    from swrl_rlpd.eval.cases import evaluation_cases
     from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, read_results
     from swrl_rlpd.eval.report import build_report
     from swrl_rlpd.learners.presets import agent_config_for

@@ -10,7 +10,8 @@ import pytest
 from swrl_rlpd.bench.env import run as bench_run
 from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
-from swrl_rlpd.envs.cases import evaluation_cases, is_feasible, sample_case
+from swrl_rlpd.envs.cases import sample_case
+from swrl_rlpd.eval.cases import evaluation_cases, is_feasible
 
 EARLY_STEPS = 10  # policy steps (0.1 s) in which no evaluation case may end
 

@@ -9,8 +9,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from swrl_rlpd.envs.cases import PAPER_CASE_COUNTS, evaluation_cases
 from swrl_rlpd.envs.objects import get_object
+from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval import metrics
 from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method, read_results
 from swrl_rlpd.learners.presets import agent_config_for
@@ -45,7 +45,7 @@ def test_paper_case_sets_are_reproducible_and_in_range(name):
     cases = evaluation_cases(name, "paper", seed=0)
     assert cases == evaluation_cases(name, "paper", seed=0)
     assert cases != evaluation_cases(name, "paper", seed=1) or name == "door"
-    assert len(cases) == PAPER_CASE_COUNTS[name] == {"handwheel": 120, "lever": 120, "door": 10, "drawer": 10}[name]
+    assert len(cases) == get_object(name).paper_cases == {"handwheel": 120, "lever": 120, "door": 10, "drawer": 10}[name]
     decl = get_object(name)
     for case in cases:
         assert set(case) == set(decl.case_keys)

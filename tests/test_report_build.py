@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from swrl_rlpd.envs.cases import evaluation_cases
+from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method
 from swrl_rlpd.eval.paper_table import METHOD_TITLES, OBJECT_TITLES, PAPER_TABLE_I
 from swrl_rlpd.eval.report import build_report

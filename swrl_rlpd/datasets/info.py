@@ -7,19 +7,23 @@ from pathlib import Path
 import numpy as np
 
 from swrl_rlpd.datasets import lerobot_io, schema
+from swrl_rlpd.envs.objects import OBJECTS
 
-PRISMATIC_OBJECTS = frozenset({"drawer"})  # joint positions in metres; the others in radians
+
+def _prismatic(object_name: str) -> bool:
+    """A dataset whose metadata names no known object is shown in radians' units (degrees)."""
+    return object_name in OBJECTS and OBJECTS[object_name].prismatic
 
 
 def articulation(object_name: str, joint_pos) -> np.ndarray | float:
     """How far an object was articulated, in display units: degrees for revolute joints, metres for
     prismatic ones; every object starts at joint position 0."""
     value = np.abs(np.asarray(joint_pos, dtype=np.float64))
-    return value if object_name in PRISMATIC_OBJECTS else np.degrees(value)
+    return value if _prismatic(object_name) else np.degrees(value)
 
 
 def articulation_unit(object_name: str) -> str:
-    return "m" if object_name in PRISMATIC_OBJECTS else "deg"
+    return "m" if _prismatic(object_name) else "deg"
 
 
 def dataset_summary(root: str | Path) -> dict:

@@ -20,23 +20,17 @@ from typing import Any, Iterator
 
 import numpy as np
 
+from swrl_rlpd.envs.objects import get_object
+
 FPS = 100
 ROBOT_TYPE = "fr3"
 COLLECTION_META = Path("meta") / "swrl_rlpd.json"
 # Columns lerobot adds to every frame (not part of swrl_rlpd's schema).
 LEROBOT_COLUMNS = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
-# One task string per object: the dataset's natural-language task (lerobot's `task`).
-TASKS = {
-    "handwheel": "turn the handwheel valve",
-    "lever": "turn the lever handle valve",
-    "door": "open the door",
-    "drawer": "open the drawer",
-}
-
-
 def task_for(object_name: str) -> str:
-    return TASKS.get(object_name, f"articulate the {object_name}")
+    """The dataset's natural-language task (lerobot's `task`), from the object's declaration."""
+    return get_object(object_name).task
 
 
 def repo_id_for(root: str | Path) -> str:

@@ -49,6 +49,10 @@ class ObjectDecl:
     ranges: dict[str, tuple[float, float]]
     defaults: dict[str, float]
     velocity_band: tuple[float, float]  # rad/s or m/s, from the paper
+    task: str  # the natural-language task of its datasets (LeRobot's `task`)
+    paper_cases: int  # evaluation cases in the paper's protocol (Table I)
+    # the paper mixes Manual demonstrations into training on the valves only
+    offline_data_by_default: bool
     time_limit: float  # seconds of articulation phase
     impratio: float
     grip_close: float  # gripper target opening per finger when closed, metres
@@ -63,6 +67,11 @@ class ObjectDecl:
     @property
     def case_keys(self) -> tuple[str, ...]:
         return tuple(self.ranges)
+
+    @property
+    def prismatic(self) -> bool:
+        """Prismatic joints move in metres (and are reported so), revolute ones in radians (degrees)."""
+        return self.joint_type == "slide"
 
 
 def _rot_z(angle: float) -> np.ndarray:
@@ -295,6 +304,9 @@ _VALVE_DEFAULTS = {"x": 0.52, "y": 0.0, "z": 0.3, "elevation": math.pi / 2, "azi
 OBJECTS: dict[str, ObjectDecl] = {
     "handwheel": ObjectDecl(
         name="handwheel",
+        task="turn the handwheel valve",
+        paper_cases=120,
+        offline_data_by_default=True,
         joint_type="hinge",
         ranges={**_VALVE_PLACEMENT, "radius": (0.08, 0.14), "frictionloss": (1.0, 5.0),
                 "damping": (0.5, 1.5), "stiffness": (0.0, 0.0)},
@@ -309,6 +321,9 @@ OBJECTS: dict[str, ObjectDecl] = {
     ),
     "lever": ObjectDecl(
         name="lever",
+        task="turn the lever handle valve",
+        paper_cases=120,
+        offline_data_by_default=True,
         joint_type="hinge",
         ranges={**_VALVE_PLACEMENT, "radius": (0.07, 0.12), "frictionloss": (0.5, 3.0),
                 "damping": (0.5, 1.5), "stiffness": (0.0, 0.0)},
@@ -323,6 +338,9 @@ OBJECTS: dict[str, ObjectDecl] = {
     ),
     "door": ObjectDecl(
         name="door",
+        task="open the door",
+        paper_cases=10,
+        offline_data_by_default=False,
         joint_type="hinge",
         ranges={"x": (0.7, 0.8), "y": (0.12, 0.25), "z": (0.45, 0.55), "yaw": (-0.15, 0.15),
                 "frictionloss": (0.5, 3.0), "damping": (1.0, 1.0), "stiffness": (1.0, 1.0)},
@@ -337,6 +355,9 @@ OBJECTS: dict[str, ObjectDecl] = {
     ),
     "drawer": ObjectDecl(
         name="drawer",
+        task="open the drawer",
+        paper_cases=10,
+        offline_data_by_default=False,
         joint_type="slide",
         ranges={"x": (0.76, 0.84), "y": (-0.1, 0.1), "yaw": (-0.15, 0.15),
                 "drawer": (1, N_DRAWERS), "frictionloss": (0.5, 3.0), "damping": (10.0, 30.0)},

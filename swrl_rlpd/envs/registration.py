@@ -11,6 +11,8 @@ ENV_IDS = {
     "swrl_rlpd/Door-v0": "door",
     "swrl_rlpd/Drawer-v0": "drawer",
 }
+# object name -> its env id (the one inversion of ENV_IDS)
+ENV_ID_OF = {object_name: env_id for env_id, object_name in ENV_IDS.items()}
 # the same envs with one Box action [force, S_R accelerations]
 FLAT_ENV_IDS = {
     "swrl_rlpd/HandwheelValveFlat-v0": "handwheel",

@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from swrl_rlpd.envs.registration import ENV_IDS
+from swrl_rlpd.envs.registration import ENV_ID_OF, ENV_IDS
 
-_BY_OBJECT = {name: env_id for env_id, name in ENV_IDS.items()}
 REWARD_INFO_KEYS = ("reward_sk", "reward_sr")
 _NUMERIC_INFO = {
     "reward_sk": "float64", "reward_sr": "float64", "joint_pos": "float64", "joint_vel": "float64",
@@ -33,9 +32,9 @@ def make_torchrl_env(env: str, device: str = "cpu", info_keys: tuple[str, ...] =
     from torchrl.envs import GymWrapper
     from torchrl.envs.gym_like import default_info_dict_reader
 
-    env_id = _BY_OBJECT.get(env, env)
+    env_id = ENV_ID_OF.get(env, env)
     if env_id not in ENV_IDS:
-        raise ValueError(f"unknown SwRL env {env!r}; choose an id {sorted(ENV_IDS)} or an object {sorted(_BY_OBJECT)}")
+        raise ValueError(f"unknown SwRL env {env!r}; choose an id {sorted(ENV_IDS)} or an object {sorted(ENV_ID_OF)}")
     unknown = [key for key in info_keys if key not in _NUMERIC_INFO]
     if unknown:
         raise ValueError(f"info_keys {unknown} are not numeric info values; choose from {sorted(_NUMERIC_INFO)}")

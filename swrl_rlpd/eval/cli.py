@@ -13,7 +13,8 @@ from pathlib import Path
 
 import gymnasium as gym
 
-from swrl_rlpd.envs.cases import evaluation_cases, load_cases
+from swrl_rlpd.envs.cases import load_cases
+from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import METHODS, PolicySpec, evaluate_method, object_name
 
 

@@ -30,9 +30,8 @@ from tqdm import tqdm
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets.shipped import shipped_dataset
-from swrl_rlpd.envs.registration import ENV_IDS
+from swrl_rlpd.envs.registration import ENV_ID_OF
 
-OBJECT_ENVS = {object_name: env_id for env_id, object_name in ENV_IDS.items()}
 RL_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 LEARNED_METHODS = RL_METHODS + ("bc",)
 SUMMARY = "train_summary.json"
@@ -71,9 +70,9 @@ class CompareConfig:
     )
 
     def __post_init__(self):
-        unknown = [o for o in self.objects if o not in OBJECT_ENVS]
+        unknown = [o for o in self.objects if o not in ENV_ID_OF]
         if unknown:
-            raise ValueError(f"unknown objects {unknown}; choose from {', '.join(OBJECT_ENVS)}")
+            raise ValueError(f"unknown objects {unknown}; choose from {', '.join(ENV_ID_OF)}")
         unknown = [m for m in self.methods if m not in LEARNED_METHODS]
         if unknown:
             raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_METHODS)} (Manual always runs)")
@@ -117,7 +116,7 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
         from swrl_rlpd.learners.bc import BCConfig, train_bc
 
         _, metrics = train_bc(BCConfig(
-            dataset=(str(manual_dataset(object_name)),), out=str(run), env=OBJECT_ENVS[object_name],
+            dataset=(str(manual_dataset(object_name)),), out=str(run), env=ENV_ID_OF[object_name],
             epochs=config.bc_epochs, seed=config.seed, quiet=True,
         ))
         return method, object_name, metrics
@@ -131,7 +130,7 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
         if config.offline_ratio > 0:
             offline["dataset"] = (str(manual_dataset(object_name)),)
     train = SwRLConfig(
-        env=OBJECT_ENVS[object_name], steps=config.steps, out=str(run), preset=config.preset,
+        env=ENV_ID_OF[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
         parallel_learners=config.jobs == 1 if config.parallel_learners is None else config.parallel_learners,
     )
@@ -184,7 +183,7 @@ def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
     from swrl_rlpd.eval.cli import parse_cases
     from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method
 
-    env_id = OBJECT_ENVS[object_name]
+    env_id = ENV_ID_OF[object_name]
     decl = get_object(object_name)
     cases = [make_case(decl, c) for c in parse_cases(config.cases, object_name, config.case_seed)]
     manual_run = Path(config.out) / object_name / "manual"

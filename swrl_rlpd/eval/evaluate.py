@@ -35,11 +35,6 @@ METHODS = ("swrl", "manual", "bc", "vanilla", "swrl-sr", "swrl-sk")
 STOCHASTIC_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
 
 
-def is_prismatic(object_name: str) -> bool:
-    """Prismatic joints are reported in metres, revolute ones in degrees."""
-    return get_object(object_name).joint_type == "slide"
-
-
 @dataclass(frozen=True)
 class PolicySpec:
     """`stochastic`: the RL policies sample their actions (seeded per case) instead of taking the
@@ -105,7 +100,7 @@ def run_episode(env: gym.Env, policy, case: dict, seed: int) -> tuple[dict, dict
         manipulability,
         termination=info["termination"],
         policy_dt=float(base.dt),
-        prismatic=is_prismatic(object_name(env)),
+        prismatic=get_object(object_name(env)).prismatic,
         return_sk=return_sk,
         return_sr=return_sr,
     )

@@ -16,7 +16,8 @@ from pathlib import Path
 from swrl_rlpd.envs.registration import ENV_IDS
 from swrl_rlpd.eval import plots
 from swrl_rlpd.envs.cases import load_cases
-from swrl_rlpd.eval.evaluate import PolicySpec, is_prismatic, render_final_pose
+from swrl_rlpd.envs.objects import get_object
+from swrl_rlpd.eval.evaluate import PolicySpec, render_final_pose
 from swrl_rlpd.eval.paper_table import METHOD_TITLES, METHODS, OBJECT_TITLES, OBJECTS, PAPER_TABLE_I
 
 TRAIN_CONFIG = "config.json"
@@ -64,7 +65,7 @@ def _fmt(value: float | None, prismatic: bool) -> str:
 
 
 def _cell(object_name: str, method: str, evals: dict) -> str:
-    prismatic = is_prismatic(object_name)
+    prismatic = get_object(object_name).prismatic
     paper_value, paper_rmp = PAPER_TABLE_I[object_name][method]
     paper = f"paper {_fmt(paper_value, prismatic)} ({paper_rmp:+.1f}%)"
     entry = evals.get((object_name, method))
@@ -90,7 +91,7 @@ def _details(evals: dict, out: Path) -> list[str]:
     ]
     for (obj, method), entry in sorted(evals.items()):
         s = entry.summary
-        prismatic = is_prismatic(obj)
+        prismatic = get_object(obj).prismatic
         terminations = ", ".join(f"{k or 'running'}: {v}" for k, v in sorted(s["terminations"].items()))
         checkpoint = entry.results["spec"].get("checkpoint") or "-"
         rel = Path(_relative(entry.folder, out))
@@ -144,7 +145,7 @@ def _manipulability_figures(evals: dict, out: Path) -> list[str]:
             continue
         name = f"manipulability_{obj}.png"
         title = f"manipulability vs joint position: {OBJECT_TITLES[obj]}"
-        plots.manipulability(traces, is_prismatic(obj), title, out / name)
+        plots.manipulability(traces, get_object(obj).prismatic, title, out / name)
         figures.append(f"![manipulability {obj}]({name})")
     return figures
 

@@ -57,6 +57,7 @@ from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.rewards import relabel_alive
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, load_replay, replay_rows, save_checkpoint
@@ -70,7 +71,6 @@ from swrl_rlpd.learners.swrl_policy import (
 from swrl_rlpd.learners.tqc import TQCConfig
 
 TRAINERS = tuple(POLICIES)
-VALVE_OBJECTS = ("handwheel", "lever")
 
 @dataclasses.dataclass
 class SwRLConfig:
@@ -154,7 +154,7 @@ def _object_of(env: gym.Env) -> str:
 def default_offline_ratio(given: Optional[float], object_name: str, has_dataset: bool) -> float:
     if given is not None:
         return float(given)
-    return 0.5 if has_dataset and object_name in VALVE_OBJECTS else 0.0
+    return 0.5 if has_dataset and get_object(object_name).offline_data_by_default else 0.0
 
 
 class SwRLTrainer:
@@ -222,7 +222,7 @@ class SwRLTrainer:
     def _shipped_dataset(self) -> tuple[str, ...]:
         """The valve tasks use Manual data by default: the shipped dataset when none is given."""
         shipped = shipped_dataset(self.object_name)
-        return (str(shipped),) if self.object_name in VALVE_OBJECTS and shipped else ()
+        return (str(shipped),) if get_object(self.object_name).offline_data_by_default and shipped else ()
 
     def _offline_data(self) -> TensorDict:
         if not self.datasets:
