@@ -13,7 +13,11 @@ import numpy as np
 import pytest
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
-from swrl_rlpd.collect.collector import CollectConfig, CollectionFailed, collect_episodes
+from swrl_rlpd.collect.collector import (
+    CollectConfig,
+    CollectionFailed,
+    collect_episodes,
+)
 from swrl_rlpd.datasets import lerobot_io, schema
 
 ENV = f"fake_articulated_env:{fake_articulated_env.ENV_ID}"

@@ -5,10 +5,10 @@ import numpy as np
 from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 from swrl_rlpd.collect.collector import CollectConfig, collect_episodes, run_episode
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.datasets.validate import validate_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.policies.manual import ManualPolicy
 
 
 def _final_positions(env_id: str, seeds) -> np.ndarray:

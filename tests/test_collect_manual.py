@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from fake_articulated_env import FakeArticulatedEnv
 
-from swrl_rlpd.collect.manual import ManualPolicy, force_choice_indices
 from swrl_rlpd.envs.observation import HISTORY, JOINT_VEL_ESTIMATE, Q_NORM
+from swrl_rlpd.policies.manual import ManualPolicy, force_choice_indices
 
 
 def _obs(speed: float, q: float = 0.0) -> np.ndarray:

@@ -3,7 +3,11 @@
 import mujoco
 import numpy as np
 
-from swrl_rlpd.envs.controller import ControllerConfig, HybridController, NumpyHybridController
+from swrl_rlpd.envs.controller import (
+    ControllerConfig,
+    HybridController,
+    NumpyHybridController,
+)
 from swrl_rlpd.envs.robot import TAU_MAX, RobotIndices, load_robot_spec
 
 Q_START = np.array([0.2, -0.4, 0.1, -2.1, 0.2, 1.8, 0.5])

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from swrl_rlpd.envs.cases import load_cases, make_case, sample_case, save_cases
-from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.envs.objects import OBJECTS, Handle, get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
 from swrl_rlpd.envs.rewards import redundant_reward, velocity_reward
 from swrl_rlpd.envs.subspaces import decompose
+from swrl_rlpd.eval.cases import evaluation_cases
 
 
 def split(name):

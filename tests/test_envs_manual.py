@@ -1,6 +1,5 @@
 """The envs are tuned so the paper's Manual rule works: force up below the velocity band, down above
-it, the large decrease near joint limits, S_R held. A tiny inline version of the rule checks it; the
-evaluation-case and end-stop tests use the Manual controller itself (collect/manual.py)."""
+it, the large decrease near joint limits, S_R held (the shipped rule, policies/manual.py)."""
 
 import math
 
@@ -8,24 +7,19 @@ import numpy as np
 import pytest
 
 from swrl_rlpd.bench.env import run as bench_run
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
 from swrl_rlpd.envs.cases import sample_case
 from swrl_rlpd.eval.cases import evaluation_cases, is_feasible
+from swrl_rlpd.policies.manual import ManualPolicy
 
 EARLY_STEPS = 10  # policy steps (0.1 s) in which no evaluation case may end
 
 
 def manual_episode(env, **reset_kwargs):
+    policy = ManualPolicy(env)
     obs, info = env.reset(**reset_kwargs)
-    lo, hi = env.velocity_band
-    hold = np.zeros(env.n_redundant, dtype=np.float32)
     while True:
-        velocity = info["joint_vel_estimate"]
-        index = 0 if velocity < lo else (2 if velocity > hi else 1)
-        if np.abs(obs[-1, :7]).max() > env.near_limit_threshold:
-            index = 3
-        obs, _, terminated, truncated, info = env.step({"force": index, "redundant": hold})
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
         if terminated or truncated:
             return info
 
@@ -75,20 +69,19 @@ def test_evaluation_cases_are_the_feasible_draws_in_order():
 def test_manual_rule_reaches_the_velocity_band():
     # within about a second the rule's force brings the default handwheel into its band
     env = ArticulatedEnv("handwheel", config=EnvConfig(randomise=False, time_limit=1.5))
+    policy = ManualPolicy(env)
     obs, info = env.reset(seed=0)
-    lo, hi = env.velocity_band
     in_band = []
     for _ in range(150):
-        velocity = info["joint_vel_estimate"]
-        obs, _, _, _, info = env.step({"force": 0 if velocity < lo else (2 if velocity > hi else 1), "redundant": np.zeros(2)})
+        obs, _, _, _, info = env.step(policy.act(obs))
         in_band.append(info["reward_sk"] == 1.0)
     assert any(in_band[:120]) and np.mean(in_band[-50:]) > 0.5
 
 
-def test_env_benchmark_reports_rates_and_ratio():
+def test_env_benchmark_reports_every_object():
     result = bench_run(quick=True)
     for name in ("handwheel", "lever", "door", "drawer"):
-        assert result[f"{name}.env_steps_per_s"] > 0 and result[f"{name}.physics_bound_steps_per_s"] > 0
-        expected = result[f"{name}.env_steps_per_s"] / result[f"{name}.physics_bound_steps_per_s"]
-        assert abs(result[f"{name}.ratio"] - expected) < 0.01
+        for key in ("env_steps_per_s", "physics_bound_steps_per_s", "ratio", "ratio_min", "ratio_max"):
+            assert math.isfinite(result[f"{name}.{key}"]) and result[f"{name}.{key}"] > 0, f"{name}.{key}"
+        assert result[f"{name}.ratio_min"] <= result[f"{name}.ratio"] <= result[f"{name}.ratio_max"]
     assert {"env_steps_per_s", "physics_bound_steps_per_s", "ratio"} <= set(result)

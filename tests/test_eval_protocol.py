@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from swrl_rlpd.envs.objects import get_object
-from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval import metrics
+from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method, read_results
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from learners_data import force_rule, make_dataset
+
 from swrl_rlpd.cli import main as cli_main
 from swrl_rlpd.datasets import replay, schema
 from swrl_rlpd.learners.bc import BCConfig, BCPolicy, split_episodes, train_bc

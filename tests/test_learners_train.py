@@ -12,8 +12,8 @@ from safetensors.torch import load_file
 
 from swrl_rlpd.cli import main as cli_main
 from swrl_rlpd.learners.checkpoint import load_checkpoint
-from swrl_rlpd.learners.train_tqc import TrainTQCConfig, train
 from swrl_rlpd.learners.tqc import TQCConfig
+from swrl_rlpd.learners.train_tqc import TrainTQCConfig, train
 
 TINY = TQCConfig(n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16, actor_hidden=(16,), critic_hidden=(16,))
 

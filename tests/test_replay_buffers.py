@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from tensordict import TensorDict
-
 from fake_articulated_env import FakeArticulatedEnv
 from learners_data import make_dataset
+from tensordict import TensorDict
+
 from swrl_rlpd.datasets import replay, schema
 from swrl_rlpd.envs.observation import window_from_frames
 

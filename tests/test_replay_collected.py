@@ -3,13 +3,13 @@ exactly the observations the env returned while the episodes were recorded."""
 
 from __future__ import annotations
 
+import fake_articulated_env
 import gymnasium as gym
 import numpy as np
 
-import fake_articulated_env
 from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import replay, schema
+from swrl_rlpd.policies.manual import ManualPolicy
 
 ENV = f"fake_articulated_env:{fake_articulated_env.ENV_ID}"
 

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 from swrl_rlpd.envs import robot
-from swrl_rlpd.envs.robot import Q_MAX, Q_MIN, RobotIndices, dh_forward_kinematics, load_robot_spec
+from swrl_rlpd.envs.robot import (
+    Q_MAX,
+    Q_MIN,
+    RobotIndices,
+    dh_forward_kinematics,
+    load_robot_spec,
+)
 
 CONFIGS = [
     robot.HOME_Q,

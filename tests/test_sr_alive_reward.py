@@ -9,12 +9,12 @@ import pytest
 import torch
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.rewards import PROGRESS_FRACTION, alive_gate, relabel_alive
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.policies.manual import ManualPolicy
 
 BAND = (0.7, 0.8)
 

@@ -12,9 +12,12 @@ import pytest
 import torch
 
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.envs.flat_action import (
+    continuous_to_force_index,
+    force_index_to_continuous,
+)
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, default_offline_ratio
-from swrl_rlpd.envs.flat_action import continuous_to_force_index, force_index_to_continuous
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 DATASET = str(Path(__file__).resolve().parents[1] / "datasets" / "handwheel_manual")

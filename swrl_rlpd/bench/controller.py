@@ -17,7 +17,11 @@ import time
 import mujoco
 import numpy as np
 
-from swrl_rlpd.envs.controller import ControllerConfig, HybridController, NumpyHybridController
+from swrl_rlpd.envs.controller import (
+    ControllerConfig,
+    HybridController,
+    NumpyHybridController,
+)
 from swrl_rlpd.envs.robot import HOME_Q, RobotIndices, load_robot_spec
 
 TICKS_PER_POLICY_STEP = 10

@@ -16,8 +16,8 @@ import gymnasium as gym
 import numpy as np
 
 from swrl_rlpd.collect.collector import CollectConfig, collect_episodes, run_episode
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import lerobot_io, schema
+from swrl_rlpd.policies.manual import ManualPolicy
 
 ENV_ID = "swrl_rlpd/HandwheelValve-v0"
 TARGET_RATIO = 0.7

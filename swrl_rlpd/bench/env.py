@@ -2,8 +2,8 @@
 
 Method, per object (its default case, so every round compiles the same scene):
 - Rounds: each resets the env (off the clock) and runs up to `steps` policy steps of one
-  articulating episode. Actions come from a velocity-band rule (force up below the band, down above
-  it, S_R held), chosen off the clock, so the object moves as in a real episode.
+  articulating episode. Actions come from the Manual rule (policies/manual.py), chosen off the
+  clock, so the object moves as in a real episode.
 - Side by side, same states: before each env step the full integration state (qpos, qvel, ctrl,
   warm start, ...) is saved; right after the episode, a second MjData of the same model is set to
   each saved state in turn and advanced by the policy step's ticks with plain `mj_step` (the
@@ -28,6 +28,7 @@ import numpy as np
 
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
 from swrl_rlpd.envs.registration import ENV_IDS
+from swrl_rlpd.policies.manual import ManualPolicy
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION  # includes ctrl and the solver's warm start
 TARGET_RATIO = 0.8
@@ -35,19 +36,17 @@ TARGET_RATIO = 0.8
 
 def _round(env: ArticulatedEnv, steps: int) -> tuple[int, float, float]:
     """(policy steps, env seconds, physics seconds) of one episode and its physics replay."""
-    _, info = env.reset(seed=0)  # compiles this round's model; the replay data must belong to it
+    obs, _ = env.reset(seed=0)  # compiles this round's model; the replay data must belong to it
     model, data, ticks = env.model, env.data, env.config.policy_ticks
     states = np.zeros((steps, mujoco.mj_stateSize(model, _STATE)))
-    lo, hi = env.velocity_band
-    hold = np.zeros(env.n_redundant, dtype=np.float32)
+    policy = ManualPolicy(env)
     clock = time.thread_time
     env_time, n = 0.0, 0
     while n < steps:
         mujoco.mj_getState(model, data, states[n], _STATE)
-        velocity = info["joint_vel_estimate"]
-        action = {"force": 0 if velocity < lo else (2 if velocity > hi else 1), "redundant": hold}
+        action = policy.act(obs)
         start = clock()
-        _, _, terminated, truncated, info = env.step(action)
+        obs, _, terminated, truncated, _ = env.step(action)
         env_time += clock() - start
         n += 1
         if terminated or truncated:

@@ -10,7 +10,11 @@ from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
 
 
 def _run(args: argparse.Namespace) -> int:
-    from swrl_rlpd.collect.collector import CollectConfig, CollectionFailed, collect_episodes
+    from swrl_rlpd.collect.collector import (
+        CollectConfig,
+        CollectionFailed,
+        collect_episodes,
+    )
     from swrl_rlpd.datasets.info import articulation_unit
 
     config = dataclass_from_args(CollectConfig, args)

@@ -22,10 +22,10 @@ import numpy as np
 from tqdm import tqdm
 
 import swrl_rlpd
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
 from swrl_rlpd.interrupts import signals_deferred
+from swrl_rlpd.policies.manual import ManualPolicy
 
 
 @dataclass

@@ -82,9 +82,9 @@ def publish(
     }
     if dry_run:
         return plan
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
     import os
+
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     if os.environ.get("HF_HUB_OFFLINE", "0") not in ("", "0"):
         raise ConnectionError("publish needs the network, but HF_HUB_OFFLINE is set: unset it (or use --dry-run)")

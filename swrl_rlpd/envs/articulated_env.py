@@ -20,12 +20,22 @@ import numpy as np
 
 from swrl_rlpd.envs import observation as obs_layout
 from swrl_rlpd.envs.cases import default_case, make_case, sample_case
-from swrl_rlpd.envs.controller.interface import STATE_SIZE, ControllerConfig, SimulationDiverged
+from swrl_rlpd.envs.controller.interface import (
+    STATE_SIZE,
+    ControllerConfig,
+    SimulationDiverged,
+)
 from swrl_rlpd.envs.grasp import choose_grasp, solve_ik, usable_start
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.planner import GeometricPlanner
 from swrl_rlpd.envs.rewards import (
-    SR_ALIVE_MODES, alive_gate, collision_penalty, contact_classes, joint_limit_reached, redundant_reward, velocity_reward,
+    SR_ALIVE_MODES,
+    alive_gate,
+    collision_penalty,
+    contact_classes,
+    joint_limit_reached,
+    redundant_reward,
+    velocity_reward,
 )
 from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, TAU_MAX, RobotIndices
 from swrl_rlpd.envs.scene import CAMERA, build_scene

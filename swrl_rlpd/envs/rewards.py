@@ -29,7 +29,11 @@ import functools
 
 import numpy as np
 
-from swrl_rlpd.envs.controller.interface import CONTACT_COUNTED, CONTACT_FORCES, CONTACT_IGNORED
+from swrl_rlpd.envs.controller.interface import (
+    CONTACT_COUNTED,
+    CONTACT_FORCES,
+    CONTACT_IGNORED,
+)
 
 TERMINATIONS = ("", "joint_limit", "grasp_lost", "diverged", "object_limit", "time_limit")
 

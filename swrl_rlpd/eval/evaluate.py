@@ -64,7 +64,7 @@ def make_policy(spec: PolicySpec, env: gym.Env):
     """An object with `reset()` and `act(obs) -> {"force": int, "redundant": array}`; deterministic
     unless `spec.stochastic`."""
     if spec.method == "manual":
-        from swrl_rlpd.collect.manual import ManualPolicy
+        from swrl_rlpd.policies.manual import ManualPolicy
 
         return ManualPolicy(env)
     if spec.method == "bc":

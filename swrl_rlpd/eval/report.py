@@ -13,12 +13,18 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from swrl_rlpd.envs.registration import ENV_IDS
-from swrl_rlpd.eval import plots
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.envs.objects import get_object
+from swrl_rlpd.envs.registration import ENV_IDS
+from swrl_rlpd.eval import plots
 from swrl_rlpd.eval.evaluate import PolicySpec, render_final_pose
-from swrl_rlpd.eval.paper_table import METHOD_TITLES, METHODS, OBJECT_TITLES, OBJECTS, PAPER_TABLE_I
+from swrl_rlpd.eval.paper_table import (
+    METHOD_TITLES,
+    METHODS,
+    OBJECT_TITLES,
+    OBJECTS,
+    PAPER_TABLE_I,
+)
 
 TRAIN_CONFIG = "config.json"
 TRAIN_LOG = "train_log.csv"

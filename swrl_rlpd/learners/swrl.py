@@ -10,7 +10,7 @@ off-policy loop shares in offpolicy.py:
   threads (`parallel_learners`, default; the same weights as one after the other).
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
   [force, redundant] with reward R_SK + R_SR (the force bins: swrl_policy.py).
-- `swrl-sr`: the S_R policy alone, the force from the Manual rule (collect/manual.py).
+- `swrl-sr`: the S_R policy alone, the force from the Manual rule (policies/manual.py).
 - `swrl-sk`: the S_K policy alone, the S_R accelerations held at 0 (as Manual does).
 
 The algorithm, as in the loop below: act with both policies (stochastic), step the env, store the
@@ -60,13 +60,34 @@ from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.rewards import relabel_alive
 from swrl_rlpd.interrupts import signals_deferred
-from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint, load_replay, replay_rows, save_checkpoint
-from swrl_rlpd.learners.offpolicy import (
-    RESUMABLE_RUN_FIELDS, check_run_folder, open_log, resolve_device, saving_on_exit, transition,
+from swrl_rlpd.learners.checkpoint import (
+    CONFIG,
+    load_checkpoint,
+    load_replay,
+    replay_rows,
+    save_checkpoint,
 )
-from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides, sr_alive_for
+from swrl_rlpd.learners.offpolicy import (
+    RESUMABLE_RUN_FIELDS,
+    check_run_folder,
+    open_log,
+    resolve_device,
+    saving_on_exit,
+    transition,
+)
+from swrl_rlpd.learners.presets import (
+    PRESETS,
+    agent_config_for,
+    policy_overrides,
+    sr_alive_for,
+)
 from swrl_rlpd.learners.swrl_policy import (
-    POLICIES, SwRLPolicy, build_agents, buffer_keys, continuous_to_force_index, force_index_to_continuous,
+    POLICIES,
+    SwRLPolicy,
+    buffer_keys,
+    build_agents,
+    continuous_to_force_index,
+    force_index_to_continuous,
 )
 from swrl_rlpd.learners.tqc import TQCConfig
 

@@ -22,11 +22,14 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from swrl_rlpd.collect.manual import ManualPolicy
 from swrl_rlpd.datasets import schema
-from swrl_rlpd.envs.flat_action import continuous_to_force_index, force_index_to_continuous  # noqa: F401  (swrl.py imports them from here)
+from swrl_rlpd.envs.flat_action import (  # noqa: F401  (swrl.py imports them from here)
+    continuous_to_force_index,
+    force_index_to_continuous,
+)
 from swrl_rlpd.learners.checkpoint import CONFIG, load_checkpoint
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
+from swrl_rlpd.policies.manual import ManualPolicy
 
 # trainer -> the policies it trains
 POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}

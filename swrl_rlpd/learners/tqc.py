@@ -36,7 +36,11 @@ from torch import nn
 
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.learners.networks import (
-    CategoricalActor, QuantileCritic, Standardize, TanhGaussianActor, make_features,
+    CategoricalActor,
+    QuantileCritic,
+    Standardize,
+    TanhGaussianActor,
+    make_features,
 )
 
 

@@ -24,9 +24,20 @@ from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_confi
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
 from swrl_rlpd.interrupts import signals_deferred
-from swrl_rlpd.learners.checkpoint import load_checkpoint, load_replay, replay_rows, save_checkpoint
+from swrl_rlpd.learners.checkpoint import (
+    load_checkpoint,
+    load_replay,
+    replay_rows,
+    save_checkpoint,
+)
 from swrl_rlpd.learners.offpolicy import (
-    RESUMABLE_RUN_FIELDS, THREADS_HELP, check_run_folder, open_log, resolve_device, saving_on_exit, transition,
+    RESUMABLE_RUN_FIELDS,
+    THREADS_HELP,
+    check_run_folder,
+    open_log,
+    resolve_device,
+    saving_on_exit,
+    transition,
 )
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
