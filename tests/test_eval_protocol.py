@@ -8,6 +8,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from tiny_agent import TINY
 
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
@@ -17,7 +18,6 @@ from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 def test_rmp_is_relative_to_manual_per_case_and_clipped():

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
+from tiny_agent import TINY
 
 from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.datasets.hdf5 import export_hdf5, import_hdf5
@@ -17,7 +18,6 @@ from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 from swrl_rlpd.learners.swrl_policy import load_policy
 
 DATASETS = Path(__file__).resolve().parents[1] / "datasets"
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 def test_merge_refuses_the_same_dataset_twice_and_two_objects(tmp_path):

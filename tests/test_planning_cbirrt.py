@@ -12,7 +12,12 @@ pytest.importorskip("ompl", reason="the planning extra (make install installs it
 import swrl_rlpd  # noqa: F401,E402
 from swrl_rlpd.envs.articulated_env import EnvConfig  # noqa: E402
 from swrl_rlpd.planning.baseline import run_attempt  # noqa: E402
-from swrl_rlpd.planning.cbirrt import PlannerConfig, arm_bounds, direction_reversals, plan  # noqa: E402
+from swrl_rlpd.planning.cbirrt import (  # noqa: E402
+    PlannerConfig,
+    arm_bounds,
+    direction_reversals,
+    plan,
+)
 from swrl_rlpd.planning.constraint import CODIM, DIM, N_ARM, HeldGrasp  # noqa: E402
 from swrl_rlpd.planning.execute import ExecutionConfig  # noqa: E402
 

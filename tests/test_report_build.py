@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+from tiny_agent import TINY
+
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method
-from swrl_rlpd.eval.paper_table import METHOD_TITLES, OBJECT_TITLES, PAPER_TABLE_I
+from swrl_rlpd.eval.paper_table import OBJECT_TITLES, PAPER_TABLE_I
 from swrl_rlpd.eval.report import build_report
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.methods import TITLES
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 def _train_and_eval(run, trainer: str) -> dict:
@@ -28,7 +30,7 @@ def test_report_from_short_runs(tmp_path):
     _train_and_eval(tmp_path / "vanilla", "vanilla")
     out = tmp_path / "report"
     text = build_report([tmp_path / "swrl", tmp_path / "vanilla"], out).read_text()
-    for title in list(METHOD_TITLES.values()) + list(OBJECT_TITLES.values()):
+    for title in list(TITLES.values()) + list(OBJECT_TITLES.values()):
         assert f"| {title} |" in text or f" {title} |" in text, title
     # our SwRL number and the paper's, side by side in the handwheel row
     row = next(line for line in text.splitlines() if line.startswith("| handwheel valve |"))

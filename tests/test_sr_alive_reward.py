@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from tiny_agent import TINY
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.datasets import schema
@@ -64,12 +65,10 @@ def test_failure_steps_keep_the_terminal_reward():
 
 
 def test_trainer_relabels_its_offline_rows(tmp_path):
-    tiny = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5,
-                drop_per_critic=1, batch_size=16)
     rewards = {}
     for mode in ("always", "progress"):
         run = SwRLConfig(steps=10, out=str(tmp_path / mode), preset="cpu-bc", sr_alive=mode, quiet=True)
-        trainer = SwRLTrainer("swrl", run, agent_config_for("cpu-bc", **tiny))
+        trainer = SwRLTrainer("swrl", run, agent_config_for("cpu-bc", **TINY))
         assert trainer.env.unwrapped.config.sr_alive == mode
         data = trainer._offline_data()
         rewards[mode] = data["next", schema.TD_REWARD_SR].reshape(-1)
@@ -81,4 +80,4 @@ def test_trainer_relabels_its_offline_rows(tmp_path):
     torch.testing.assert_close(rewards["progress"][stalled & ~failed], torch.zeros(int((stalled & ~failed).sum())))
     # the preset carries the setting when the flag is not given
     run = SwRLConfig(steps=10, out=str(tmp_path / "preset"), preset="cpu-progress", quiet=True)
-    assert SwRLTrainer("swrl", run, agent_config_for("cpu-progress", **tiny)).env.unwrapped.config.sr_alive == "progress"
+    assert SwRLTrainer("swrl", run, agent_config_for("cpu-progress", **TINY)).env.unwrapped.config.sr_alive == "progress"

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import pytest
 import torch
+from tiny_agent import TINY
 
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 def _trainer(out: Path, parallel: bool, steps: int = 60, **run) -> SwRLTrainer:

@@ -10,13 +10,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from tiny_agent import TINY
 
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 def _trainer(tmp_path, trainer="swrl", **run):
@@ -43,11 +43,11 @@ def test_cpu_preset_temperatures_per_policy_and_flags_win(tmp_path):
     assert policy_overrides(paper) == {}
     # the vanilla baseline's continuous policy explores as the S_R policy does (equal baselines)
     assert policy_overrides(SwRLConfig(env=ENV, preset="paper", sr_init_alpha=0.1)) == {
-        "sr": {"init_alpha": 0.1}, "joint": {"init_alpha": 0.1},
+        "sr": {"init_alpha": 0.1}, "vanilla": {"init_alpha": 0.1},
     }
     vanilla = _trainer(tmp_path / "vanilla", "vanilla")
-    assert vanilla.agents["joint"].config.actor_init_std == cpu["policies"]["sr"]["actor_init_std"]
-    assert vanilla.agents["joint"].config.init_alpha == cpu["policies"]["sr"]["init_alpha"]
+    assert vanilla.agents["vanilla"].config.actor_init_std == cpu["policies"]["sr"]["actor_init_std"]
+    assert vanilla.agents["vanilla"].config.init_alpha == cpu["policies"]["sr"]["init_alpha"]
 
 
 def test_overrides_are_saved_with_the_run_and_only_for_its_policies(tmp_path):

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from tiny_agent import TINY
 
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.envs.flat_action import (
@@ -21,7 +22,6 @@ from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, default_offline_rat
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 DATASET = str(Path(__file__).resolve().parents[1] / "datasets" / "handwheel_manual")
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 class RecordSteps(gym.Wrapper):
@@ -57,7 +57,7 @@ def _params(agent) -> torch.Tensor:
 
 
 def test_both_policies_learn_from_the_same_steps_with_their_own_rewards(tmp_path):
-    t = _trainer(tmp_path)
+    t = _trainer(tmp_path, episode_time_limit=0.3)  # 30-step episodes: two end within the 60 steps
     # valve task without --dataset: the shipped Manual data, mixed 1:1 into both policies' batches
     assert t.datasets == (DATASET,) and t.ratios == {"sk": 0.5, "sr": 0.5}
     before = {n: _params(a) for n, a in t.agents.items()}
@@ -79,11 +79,13 @@ def test_both_policies_learn_from_the_same_steps_with_their_own_rewards(tmp_path
     assert ("next", schema.TD_REWARD_SR) not in sk.keys(include_nested=True)  # each its own buffer
     assert sk[schema.TD_ACTION_FORCE].dtype == torch.int64 and sr[schema.TD_ACTION_REDUNDANT].shape[-1] == 2
     rows = list(csv.DictReader(open(tmp_path / "swrl" / "train_log.csv")))
-    assert sum(int(r["length"]) for r in rows) <= steps
-    if rows:
-        first = int(rows[0]["length"])
-        assert float(rows[0]["return_sk"]) == pytest.approx(float(r_sk[:first].sum()), abs=1e-3)
-        assert float(rows[0]["return_sr"]) == pytest.approx(float(r_sr[:first].sum()), abs=1e-3)
+    assert len(rows) == 2 and sum(int(r["length"]) for r in rows) == steps
+    start = 0
+    for row in rows:
+        end = start + int(row["length"])
+        assert float(row["return_sk"]) == pytest.approx(float(r_sk[start:end].sum()), abs=1e-3)
+        assert float(row["return_sr"]) == pytest.approx(float(r_sr[start:end].sum()), abs=1e-3)
+        start = end
 
 
 def _row_keys(td: torch.Tensor) -> set[bytes]:
@@ -127,8 +129,8 @@ def test_resume_continues_the_run(tmp_path):
 def test_vanilla_one_policy_on_the_summed_reward_and_the_force_bins(tmp_path):
     t = _trainer(tmp_path, "vanilla", steps=30, learning_starts=10)
     t.train()
-    assert list(t.agents) == ["joint"] and t.updates == {"joint": 21}
-    td = t.buffers["joint"][:30]
+    assert list(t.agents) == ["vanilla"] and t.updates == {"vanilla": 21}
+    td = t.buffers["vanilla"][:30]
     info_sum = torch.tensor([i["reward_sk"] + i["reward_sr"] for i in t.env.infos], dtype=torch.float32)
     assert torch.allclose(td["next", schema.TD_REWARD].flatten(), info_sum)
     assert td[schema.TD_ACTION].shape == (30, 3)

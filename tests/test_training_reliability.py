@@ -18,6 +18,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import torch
+from tiny_agent import TINY
 
 from swrl_rlpd.datasets.replay import load_lerobot_transitions
 from swrl_rlpd.learners.checkpoint import REPLAY_PREFIX
@@ -26,7 +27,6 @@ from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 ROOT = Path(__file__).resolve().parents[1]
-TINY = dict(lstm_hidden=8, actor_hidden=(16,), critic_hidden=(16,), n_critics=2, n_quantiles=5, drop_per_critic=1, batch_size=16)
 
 
 class _Payload:

@@ -15,7 +15,8 @@ import gymnasium as gym
 
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
-from swrl_rlpd.eval.evaluate import METHODS, PolicySpec, evaluate_method, object_name
+from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
+from swrl_rlpd.methods import NAMES
 
 
 def parse_cases(spec: str, object_name: str, seed: int) -> list[dict]:
@@ -65,7 +66,7 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("eval", help="evaluate a method on the paper's (or N) cases, RMP vs Manual")
     parser.add_argument("--run", required=True, help="run folder: results go to RUN/eval/<object>/<method>/")
     parser.add_argument("--env", default="swrl_rlpd/HandwheelValve-v0", help="SwRL env id")
-    parser.add_argument("--method", required=True, choices=METHODS)
+    parser.add_argument("--method", required=True, choices=NAMES)
     parser.add_argument("--checkpoint", default=None, help="default: the run's own checkpoint")
     parser.add_argument("--cases", default="paper", help="'paper', N (cases drawn from the ranges) or a cases.json")
     parser.add_argument("--case-seed", type=int, default=0, help="seed of the case generator")

@@ -31,9 +31,8 @@ from tqdm import tqdm
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.registration import ENV_ID_OF
+from swrl_rlpd.methods import LEARNED_NAMES
 
-RL_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
-LEARNED_METHODS = RL_METHODS + ("bc",)
 SUMMARY = "train_summary.json"
 CONFIG_FILE = "compare_config.json"
 # settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
@@ -48,7 +47,7 @@ class CompareConfig:
         default=("handwheel", "lever", "door", "drawer"), metadata={"help": "objects (rows of Table I)"}
     )
     methods: tuple[str, ...] = dataclasses.field(
-        default=LEARNED_METHODS, metadata={"help": "learned methods (Manual is always evaluated)"}
+        default=LEARNED_NAMES, metadata={"help": "learned methods (Manual is always evaluated)"}
     )
     steps: int = dataclasses.field(default=20_000, metadata={"help": "env steps per RL training run"})
     preset: str = dataclasses.field(default="cpu", metadata={"help": "'cpu' or 'paper' (see train swrl)"})
@@ -73,9 +72,9 @@ class CompareConfig:
         unknown = [o for o in self.objects if o not in ENV_ID_OF]
         if unknown:
             raise ValueError(f"unknown objects {unknown}; choose from {', '.join(ENV_ID_OF)}")
-        unknown = [m for m in self.methods if m not in LEARNED_METHODS]
+        unknown = [m for m in self.methods if m not in LEARNED_NAMES]
         if unknown:
-            raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_METHODS)} (Manual always runs)")
+            raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_NAMES)} (Manual always runs)")
         if self.cases != "paper" and not (self.cases.isdigit() and int(self.cases) > 0):
             raise ValueError(f"--cases {self.cases!r}: use 'paper' or a positive number of cases per object")
         if self.offline_ratio is not None and not 0.0 <= self.offline_ratio <= 1.0:

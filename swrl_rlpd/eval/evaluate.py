@@ -30,9 +30,7 @@ import swrl_rlpd  # noqa: F401  (registers the envs, also inside spawned workers
 from swrl_rlpd.envs.cases import load_cases, make_case, save_cases
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
-
-METHODS = ("swrl", "manual", "bc", "vanilla", "swrl-sr", "swrl-sk")
-STOCHASTIC_METHODS = ("swrl", "vanilla", "swrl-sr", "swrl-sk")
+from swrl_rlpd.methods import NAMES, RL_NAMES
 
 
 @dataclass(frozen=True)
@@ -47,12 +45,12 @@ class PolicySpec:
     stochastic: bool = False
 
     def __post_init__(self):
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
+        if self.method not in NAMES:
+            raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(NAMES)}")
         if self.method != "manual" and not self.checkpoint:
             raise ValueError(f"method {self.method!r} needs a checkpoint (--checkpoint or a trained --run)")
-        if self.stochastic and self.method not in STOCHASTIC_METHODS:
-            raise ValueError(f"--stochastic applies to the RL methods ({', '.join(STOCHASTIC_METHODS)}), not {self.method!r}")
+        if self.stochastic and self.method not in RL_NAMES:
+            raise ValueError(f"--stochastic applies to the RL methods ({', '.join(RL_NAMES)}), not {self.method!r}")
 
     @property
     def label(self) -> str:

@@ -7,17 +7,8 @@ valve's Manual entry either; `None` marks a missing RMP.
 
 from __future__ import annotations
 
-# The report's row order and column order, as in the paper.
+# The report's row order, as in the paper (the column order is swrl_rlpd.methods.NAMES).
 OBJECTS = ("handwheel", "lever", "door", "drawer")
-METHODS = ("swrl", "manual", "swrl-sr", "swrl-sk", "vanilla", "bc")
-METHOD_TITLES = {
-    "swrl": "SwRL",
-    "manual": "Manual",
-    "swrl-sr": "SwRL-S_R",
-    "swrl-sk": "SwRL-S_K",
-    "vanilla": "RL",
-    "bc": "BC",
-}
 OBJECT_TITLES = {
     "handwheel": "handwheel valve",
     "lever": "lever handle valve",

@@ -18,13 +18,8 @@ from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.registration import ENV_IDS
 from swrl_rlpd.eval import plots
 from swrl_rlpd.eval.evaluate import PolicySpec, render_final_pose
-from swrl_rlpd.eval.paper_table import (
-    METHOD_TITLES,
-    METHODS,
-    OBJECT_TITLES,
-    OBJECTS,
-    PAPER_TABLE_I,
-)
+from swrl_rlpd.eval.paper_table import OBJECT_TITLES, OBJECTS, PAPER_TABLE_I
+from swrl_rlpd.methods import NAMES, TITLES
 
 TRAIN_CONFIG = "config.json"
 TRAIN_LOG = "train_log.csv"
@@ -82,10 +77,10 @@ def _cell(object_name: str, method: str, evals: dict) -> str:
 
 
 def _table_i(evals: dict) -> list[str]:
-    lines = ["| object | " + " | ".join(METHOD_TITLES[m] for m in METHODS) + " |"]
-    lines.append("|---" * (len(METHODS) + 1) + "|")
+    lines = ["| object | " + " | ".join(TITLES[m] for m in NAMES) + " |"]
+    lines.append("|---" * (len(NAMES) + 1) + "|")
     for obj in OBJECTS:
-        lines.append(f"| {OBJECT_TITLES[obj]} | " + " | ".join(_cell(obj, m, evals) for m in METHODS) + " |")
+        lines.append(f"| {OBJECT_TITLES[obj]} | " + " | ".join(_cell(obj, m, evals) for m in NAMES) + " |")
     return lines
 
 
@@ -102,7 +97,7 @@ def _details(evals: dict, out: Path) -> list[str]:
         checkpoint = entry.results["spec"].get("checkpoint") or "-"
         rel = Path(_relative(entry.folder, out))
         lines.append(
-            f"| {obj} | {METHOD_TITLES[method]} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
+            f"| {obj} | {TITLES[method]} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
             f"+- {_fmt(s['articulated_std'], prismatic)} | {s['rmp_mean']:+.1f}% | "
             f"{s['manipulability_mean']:.4f} | {s['episode_time_mean_s']:.2f} | {terminations} | "
             f"`{checkpoint}` | [{rel}]({rel / 'results.json'}) |"
@@ -133,7 +128,7 @@ def _training_section(training: list[tuple[Path, dict]], out: Path) -> tuple[lis
         )
         obj = ENV_IDS.get(env_id, env_id)
         if trainer in ("swrl", "vanilla") and episodes:
-            by_object.setdefault(obj, {})["SwRL" if trainer == "swrl" else "RL"] = log
+            by_object.setdefault(obj, {})[TITLES[trainer]] = log
     for obj, logs in sorted(by_object.items()):
         name = f"training_return_{obj}.png"
         plots.training_returns(logs, f"episode return during training: {OBJECT_TITLES.get(obj, obj)}", out / name)
@@ -145,7 +140,7 @@ def _manipulability_figures(evals: dict, out: Path) -> list[str]:
     figures = []
     for obj in OBJECTS:
         traces = {
-            METHOD_TITLES[m]: evals[(obj, m)].traces() for m in ("swrl", "manual") if (obj, m) in evals
+            TITLES[m]: evals[(obj, m)].traces() for m in ("swrl", "manual") if (obj, m) in evals
         }
         if not traces:
             continue
@@ -170,7 +165,7 @@ def _snapshots(evals: dict, out: Path) -> tuple[list[str], list[str]]:
             notes.append(f"- snapshot of {obj} skipped: rendering unavailable ({type(err).__name__}: {err})")
             continue
         name = f"snapshot_{obj}.png"
-        plots.snapshot(image, f"{OBJECT_TITLES[obj]}: final pose, {METHOD_TITLES[spec.method]}, case 0", out / name)
+        plots.snapshot(image, f"{OBJECT_TITLES[obj]}: final pose, {TITLES[spec.method]}, case 0", out / name)
         figures.append(f"![snapshot {obj}]({name})")
     return figures, notes
 

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import importlib
 
+from swrl_rlpd.methods import BY_NAME, RL_NAMES
+
 TRAINERS = {
     "tqc": ("swrl_rlpd.learners.train_tqc", "TQC on any Gymnasium env with a Box or Discrete action space"),
     "bc": ("swrl_rlpd.learners.bc", "behaviour cloning (LSTM + MLP) on LeRobot datasets"),
-    "swrl": ("swrl_rlpd.learners.swrl", "SwRL: S_K (discrete TQC, R_SK) and S_R (continuous TQC, R_SR) policies"),
-    "vanilla": ("swrl_rlpd.learners.swrl", "vanilla RL baseline: one TQC over [force, redundant], R_SK + R_SR"),
-    "swrl-sr": ("swrl_rlpd.learners.swrl", "SwRL with the S_R policy only (Manual force rule)"),
-    "swrl-sk": ("swrl_rlpd.learners.swrl", "SwRL with the S_K policy only (S_R held at 0)"),
+    **{name: ("swrl_rlpd.learners.swrl", BY_NAME[name].help) for name in RL_NAMES},
 }
 
 

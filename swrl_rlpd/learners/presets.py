@@ -66,7 +66,7 @@ POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
 def policy_overrides(run) -> dict[str, dict]:
     """Per-policy TQC fields of a run config (`SwRLConfig`): the preset's, then the --sk-* / --sr-*
     flags given. The vanilla
-    baseline's one continuous policy ("joint") gets the S_R policy's, so that it explores the S_R
+    baseline's one continuous policy ("vanilla") gets the S_R policy's, so that it explores the S_R
     accelerations as SwRL's S_R policy does, and the S_K policy's behaviour-cloning weight (equal
     baselines)."""
     out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
@@ -75,9 +75,9 @@ def policy_overrides(run) -> dict[str, dict]:
             value = getattr(run, f"{name}_{field}", None)
             if value is not None:
                 out.setdefault(name, {})[field] = value
-    joint = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
-    if joint:
-        out.setdefault("joint", joint)
+    vanilla_fields = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
+    if vanilla_fields:
+        out.setdefault("vanilla", vanilla_fields)
     return out
 
 

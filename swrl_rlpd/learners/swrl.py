@@ -163,7 +163,7 @@ RESUMABLE = tuple(f"run.{k}" for k in RESUMABLE_RUN_FIELDS + ("torch_threads", "
 LOG_FIELDS = (
     "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
     "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
-    "loss_critic_joint", "loss_actor_joint", "time_s",
+    "loss_critic_vanilla", "loss_actor_vanilla", "time_s",
 )
 
 
@@ -220,7 +220,7 @@ class SwRLTrainer:
             "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(self.datasets)),
             "sr": default_offline_ratio(run.offline_ratio_sr, self.object_name, bool(self.datasets)),
         }
-        ratios["joint"] = ratios["sk"]
+        ratios["vanilla"] = ratios["sk"]
         offline = self._offline_data() if any(ratios[n] > 0 for n in self.names) else None
         self.buffers = {
             n: online_buffer(run.buffer_size, scratch_dir=self.out / f"replay_memmap_{n}") for n in self.names
@@ -265,7 +265,7 @@ class SwRLTrainer:
             self.env.unwrapped.velocity_band, cfg.sr_alive, cfg.terminal_reward,
         )
         nxt[schema.TD_REWARD] = nxt[schema.TD_REWARD_SK] + nxt[schema.TD_REWARD_SR]
-        if "joint" in self.names:
+        if "vanilla" in self.names:
             force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
             data[schema.TD_ACTION] = torch.cat([force, data[schema.TD_ACTION_REDUNDANT]], dim=-1)
         return data
@@ -288,8 +288,8 @@ class SwRLTrainer:
 
     def act(self, obs) -> dict:
         """A stochastic env action; vanilla also returns the sampled continuous force `force_u`."""
-        if "joint" in self.agents:
-            u = self.agents["joint"].act(obs)
+        if "vanilla" in self.agents:
+            u = self.agents["vanilla"].act(obs)
             return {
                 "force": continuous_to_force_index(u[0], self.n_force),
                 "redundant": u[1:].astype(np.float32),

@@ -1,7 +1,7 @@
 """Acting with SwRL's subspace policies, and loading them from a checkpoint for evaluation.
 
 - the policies each trainer learns (`POLICIES`) and their TensorDict keys (`KEYS`): `sk` (the
-  discrete force index, R_SK), `sr` (the S_R accelerations, R_SR), `joint` (the vanilla baseline's
+  discrete force index, R_SK), `sr` (the S_R accelerations, R_SR), `vanilla` (the vanilla baseline's
   one continuous action [force, redundant], R_SK + R_SR);
 - the vanilla baseline's force mapping (defined in `envs/flat_action.py`): the force coordinate u in [-1, 1] maps to the K indices by
   equal bins, index = min(floor((u + 1) / 2 * K), K - 1); a force index enters its buffer as the
@@ -32,7 +32,7 @@ from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 from swrl_rlpd.policies.manual import ManualPolicy
 
 # trainer -> the policies it trains
-POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("joint",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
+POLICIES = {"swrl": ("sk", "sr"), "vanilla": ("vanilla",), "swrl-sr": ("sr",), "swrl-sk": ("sk",)}
 
 
 # --- policies: keys, spaces, agents ------------------------------------------------------------
@@ -45,7 +45,7 @@ class PolicyKeys:
 KEYS = {
     "sk": PolicyKeys(schema.TD_ACTION_FORCE, schema.TD_REWARD_SK),
     "sr": PolicyKeys(schema.TD_ACTION_REDUNDANT, schema.TD_REWARD_SR),
-    "joint": PolicyKeys(schema.TD_ACTION, schema.TD_REWARD),
+    "vanilla": PolicyKeys(schema.TD_ACTION, schema.TD_REWARD),
 }
 
 
@@ -93,14 +93,14 @@ class SwRLPolicy:
         self.agents, self.deterministic = agents, deterministic
         self.n_force = int(env.action_space["force"].n)
         self.n_redundant = int(env.action_space["redundant"].shape[0])
-        self.manual = ManualPolicy(env) if "sk" not in agents and "joint" not in agents else None
+        self.manual = ManualPolicy(env) if "sk" not in agents and "vanilla" not in agents else None
 
     def reset(self) -> None:
         """The policies see the whole 10-frame window every step: no state to clear."""
 
     def act(self, obs: np.ndarray) -> dict:
-        if "joint" in self.agents:
-            u = self.agents["joint"].act(obs, self.deterministic)
+        if "vanilla" in self.agents:
+            u = self.agents["vanilla"].act(obs, self.deterministic)
             return {"force": continuous_to_force_index(u[0], self.n_force), "redundant": u[1:].astype(np.float32)}
         if "sk" in self.agents:
             force = self.agents["sk"].act(obs, self.deterministic)

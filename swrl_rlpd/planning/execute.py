@@ -20,7 +20,13 @@ import mujoco
 import numpy as np
 
 from swrl_rlpd.envs.controller.interface import SimulationDiverged
-from swrl_rlpd.envs.rewards import alive_gate, collision_penalty, joint_limit_reached, redundant_reward, velocity_reward
+from swrl_rlpd.envs.rewards import (
+    alive_gate,
+    collision_penalty,
+    joint_limit_reached,
+    redundant_reward,
+    velocity_reward,
+)
 from swrl_rlpd.envs.robot import normalise_q
 from swrl_rlpd.eval import metrics
 from swrl_rlpd.planning.cbirrt import direction_reversals

@@ -1,0 +1,34 @@
+"""The methods of the paper's Table I: one list, in the paper's column order, read by training,
+evaluation, the comparison and the report.
+
+Each method has one name everywhere (CLI, run folders, checkpoints' policy names); `title` is only
+how the paper prints it (the vanilla baseline is the paper's "RL").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Method:
+    name: str
+    title: str
+    trained_by: str | None  # "swrl" (the SwRL trainer, TQC policies), "bc", or None (a fixed rule)
+    help: str
+
+
+METHODS: tuple[Method, ...] = (
+    Method("swrl", "SwRL", "swrl", "SwRL: S_K (discrete TQC, R_SK) and S_R (continuous TQC, R_SR) policies"),
+    Method("manual", "Manual", None, "the Manual rule: force by the velocity band, S_R held"),
+    Method("swrl-sr", "SwRL-S_R", "swrl", "SwRL with the S_R policy only (Manual force rule)"),
+    Method("swrl-sk", "SwRL-S_K", "swrl", "SwRL with the S_K policy only (S_R held at 0)"),
+    Method("vanilla", "RL", "swrl", "vanilla RL baseline: one TQC over [force, redundant], R_SK + R_SR"),
+    Method("bc", "BC", "bc", "behaviour cloning (LSTM + MLP) on LeRobot datasets"),
+)
+BY_NAME = {m.name: m for m in METHODS}
+NAMES = tuple(m.name for m in METHODS)
+TITLES = {m.name: m.title for m in METHODS}
+# trained by the SwRL trainer: TQC policies, whose actions can be sampled (`eval --stochastic`)
+RL_NAMES = tuple(m.name for m in METHODS if m.trained_by == "swrl")
+LEARNED_NAMES = tuple(m.name for m in METHODS if m.trained_by is not None)
