@@ -37,11 +37,17 @@ from swrl_rlpd.envs.rewards import (
     redundant_reward,
     velocity_reward,
 )
-from swrl_rlpd.envs.robot import GRIPPER_MAX, Q_MAX, Q_MIN, TAU_MAX, RobotIndices
+from swrl_rlpd.envs.robot import (
+    GRIPPER_MAX,
+    Q_MAX,
+    Q_MIN,
+    TAU_MAX,
+    RobotIndices,
+    physics_timestep,
+)
 from swrl_rlpd.envs.scene import CAMERA, build_scene
 from swrl_rlpd.envs.subspaces import decompose
 
-TICK = 0.001
 MAX_DRAWS = 20
 # The frame as (raw - offset) * scale, clipped, from the controller's read_state (+ the velocity
 # estimate): normalise_q on q, / TAU_MAX on the torque, the TCP pose as it is. A zero offset and a
@@ -71,7 +77,8 @@ class EnvConfig:
     max_trans_offset: float = 0.1  # m, clamp on the accumulated S_R translation
     max_rot_rate: float = 1.5  # rad/s
     max_trans_rate: float = 0.25  # m/s
-    # motion gains on the Lambda-weighted error (the authors' Kp 400, Kd 40)
+    # motion gains on the Lambda-weighted error: the authors' Kp 400, Kd 40, which every shipped
+    # result ran with (ControllerConfig's stiffer default is the stand-alone controller's)
     kp: float = 400.0
     kd: float = 40.0
     # Joint-space posture pull toward the middle of the joint ranges, applied only in the null space
@@ -139,7 +146,7 @@ class ArticulatedEnv(gym.Env):
         # the split depends only on the joint type and the handle directions, not on the case
         self.subspaces = decompose(self.decl.joint_type, self.decl.handle(default_case(self.decl)))
         self.n_redundant = self.subspaces.n_redundant
-        self.dt = config.policy_ticks * TICK
+        self.dt = config.policy_ticks * physics_timestep()
         self.max_steps = int(round(self.time_limit / self.dt))
         self.observation_space = gym.spaces.Box(
             low=np.tile(obs_layout.FRAME_LOW, (obs_layout.HISTORY, 1)),
@@ -153,7 +160,6 @@ class ArticulatedEnv(gym.Env):
             }
         )
         self._selection = self.subspaces.selection
-        self._kp, self._kd = np.full(6, config.kp), np.full(6, config.kd)
         self._zero6 = np.zeros(6)
         self._raw = np.zeros(obs_layout.FRAME_SIZE)  # read_state's values, then the velocity estimate
         self._state = self._raw[:STATE_SIZE]
@@ -225,11 +231,10 @@ class ArticulatedEnv(gym.Env):
         grasp_quat = np.zeros(4)
         mujoco.mju_mat2Quat(grasp_quat, rot.reshape(9))
         self.controller = ctrl = self._controller_cls(
-            m, d, ControllerConfig(nullspace_kp=cfg.posture_kp, nullspace_kd=cfg.posture_kd)
+            m, d, ControllerConfig(kp=(cfg.kp,) * 6, kd=(cfg.kd,) * 6, nullspace_kp=cfg.posture_kp, nullspace_kd=cfg.posture_kd)
         )
         ctrl.set_contact_classes(contact_classes(self.scene.robot_geom, self.scene.finger_geom, self.scene.object_geom))
         ctrl.set_object_frame(self.frame_pos, self.frame_rot)
-        ctrl.set_gains(self._kp, self._kd)
         ctrl.set_selection(np.ones(6))
         ctrl.set_gripper(GRIPPER_MAX)
         ctrl.reset_reference()

@@ -53,6 +53,11 @@ def load_robot_spec() -> mujoco.MjSpec:
     return mujoco.MjSpec.from_file(str(ROBOT_XML))
 
 
+def physics_timestep() -> float:
+    """The MJCF's `option timestep` (s): the controller's tick, one physics step."""
+    return float(load_robot_spec().option.timestep)
+
+
 def normalise_q(q) -> np.ndarray:
     """Arm joint positions mapped to [-1, 1] over the joint limits (0 = mid-range)."""
     q = np.asarray(q, dtype=float)

@@ -38,9 +38,11 @@ class SimulationDiverged(RuntimeError):
 @dataclass
 class ControllerConfig:
     # Motion gains act on the Lambda-weighted error, i.e. they are accelerations per unit error.
-    # The authors' Kp 400 / Kd 40 (20 rad/s) lag ~5 mm behind a moving target on this model, whose
-    # identified joint friction (frictionloss up to 1.1 N m) theirs lacked; 40 rad/s, critically
-    # damped, keeps the lag near 1 mm.
+    # This default (40 rad/s, critically damped) is the stand-alone controller's, which its tracking
+    # tests and benchmark use: it keeps the lag behind a moving target near 1 mm on this model,
+    # whose identified joint friction (frictionloss up to 1.1 N m) the authors' model lacked. The
+    # SwRL env passes its own gains (`EnvConfig.kp` / `kd`, the authors' 400 / 40: ~5 mm lag,
+    # which the grasp absorbs).
     kp: tuple[float, ...] = (1600.0,) * 6
     kd: tuple[float, ...] = (80.0,) * 6
     selection: tuple[float, ...] = (1.0,) * 6
