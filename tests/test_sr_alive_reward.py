@@ -79,5 +79,5 @@ def test_trainer_relabels_its_offline_rows(tmp_path):
     torch.testing.assert_close(rewards["progress"][~stalled], rewards["always"][~stalled])
     torch.testing.assert_close(rewards["progress"][stalled & ~failed], torch.zeros(int((stalled & ~failed).sum())))
     # the preset carries the setting when the flag is not given
-    run = SwRLConfig(steps=10, out=str(tmp_path / "preset"), preset="cpu-progress", quiet=True)
-    assert SwRLTrainer("swrl", run, agent_config_for("cpu-progress", **TINY)).env.unwrapped.config.sr_alive == "progress"
+    run = SwRLConfig(steps=10, out=str(tmp_path / "preset"), preset="cpu-bc-progress", quiet=True)
+    assert SwRLTrainer("swrl", run, agent_config_for("cpu-bc-progress", **TINY)).env.unwrapped.config.sr_alive == "progress"

@@ -67,10 +67,8 @@ class EnvConfig:
     initial_force: float = 0.0  # N at the start of the articulation phase
     max_force: float = 150.0  # N; about what the 70 N-per-finger grasp can hold by friction
     # S_R action: accelerations in [-1, 1] times these scales, integrated by the planner. The
-    # authors use 10 rad/s^2; here exploration noise of std 0.2 at that scale, integrated twice,
-    # tilts the hand into grasp loss or a joint limit in 10 of 12 Manual-force episodes, and a
-    # 15k-step SwRL run turns the demo handwheel 77 deg; at 1 rad/s^2 (0.1 m/s^2, the same at a
-    # 10 cm lever arm) 9 of 12 such episodes run to the time limit and SwRL turns 137-169 deg.
+    # authors use 10 rad/s^2; at that scale the exploration noise, integrated twice, loses the grasp
+    # in most episodes (docs/design_notes.md), so 1 rad/s^2 (0.1 m/s^2, the same at 10 cm).
     rot_accel_scale: float = 1.0  # rad/s^2
     trans_accel_scale: float = 0.1  # m/s^2
     max_rot_offset: float = 0.6  # rad, clamp on the accumulated S_R rotation

@@ -31,7 +31,9 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _conj(q: np.ndarray) -> np.ndarray:
-    return np.array([q[0], -q[1], -q[2], -q[3]])
+    out = np.empty(4)
+    mujoco.mju_negQuat(out, q)
+    return out
 
 
 def _slerp(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
@@ -47,11 +49,10 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
 
 
 def _quat_log(q: np.ndarray) -> np.ndarray:
-    if q[0] < 0:
-        q = -q
-    s = np.sqrt(q[1] ** 2 + q[2] ** 2 + q[3] ** 2)
-    k = 2.0 if s < 1e-12 else 2.0 * np.arctan2(s, q[0]) / s
-    return k * q[1:]
+    """The rotation vector of q (shortest way round): MuJoCo's quaternion-to-velocity over dt = 1."""
+    out = np.empty(3)
+    mujoco.mju_quat2Vel(out, q, 1.0)
+    return out
 
 
 class _Reference:
