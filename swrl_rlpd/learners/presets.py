@@ -8,8 +8,8 @@
   let it learn within ~1e4 updates (why: the comment at PRESETS).
 - `cpu-bc`: the named variant that makes the Manual data count: `cpu` plus behaviour cloning on
   the S_K actor's offline rows.
-- `cpu-progress`: `cpu-bc` with R_SR paid only while the object moves (a task variant,
-  `sr_alive="progress"`: the S_R policy is paid for keeping the object moving, not for a stall).
+- `cpu-bc-progress`: both policies cloned toward the demonstrations (S_K weight 10, S_R weight 1)
+  and R_SR paid only while the object moves (a task variant, `sr_alive="progress"`).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config).
@@ -53,12 +53,22 @@ PRESETS: dict[str, dict] = {
 # alone carries the Manual force choices to the actor only through value differences that are
 # small against critic noise at this budget; the S_R policy keeps the plain TQC actor.
 PRESETS["cpu-bc"] = {**PRESETS["cpu"], "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=1.0)}}
-# The named task variant for the S_R policy (issue: the force policy): `cpu-bc` trained with R_SR
-# reward paid only while the object moves (`sr_alive="progress"`, envs/rewards.py). With the
-# paper's R_SR a stalled valve pays the S_R policy as well as a turning one and risks no failure
-# termination, so the S_R policy learns to steer a joint past the near-limit threshold, where the
-# force is cut and the valve stops (results/table1_cpubc_100k_valves/).
-PRESETS["cpu-progress"] = {**PRESETS["cpu-bc"], "sr_alive": "progress"}
+# The named variant that keeps both policies near the demonstrations while they learn, and pays the
+# S_R policy for progress (issue: the force policy; results/table1_cpu_bc_progress_100k_valves/):
+# - S_K behaviour cloning at weight 10 instead of 1: at 1 the S_K policy of a 100k-step run kept
+#   the Manual choice in only 30-70 % of the steps of an evaluation and never took the large
+#   decrease near a joint limit (results/table1_cpubc_100k_valves/);
+# - S_R behaviour cloning at weight 1 toward the demonstrations' held pose (a_R = 0), so that the
+#   S_R policy leaves it only where its critic finds a gain;
+# - R_SR gated by progress (`sr_alive="progress"`, envs/rewards.py): with the paper's R_SR a stalled
+#   valve pays the S_R policy as well as a turning one and risks no failure termination, so an S_R
+#   policy can earn most by steering a joint past the near-limit threshold, where the force is cut.
+PRESETS["cpu-bc-progress"] = {
+    **PRESETS["cpu"],
+    "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=10.0),
+                 "sr": {**PRESETS["cpu"]["policies"]["sr"], "bc_weight": 1.0}},
+    "sr_alive": "progress",
+}
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
 
