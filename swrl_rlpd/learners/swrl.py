@@ -108,7 +108,8 @@ class SwRLConfig:
         default=None, metadata={"help": "offline share of S_R batches (default as for S_K)"}
     )
     preset: str = dataclasses.field(
-        default="cpu", metadata={"help": "'cpu', 'cpu-bc' (cpu + S_K behaviour cloning) or 'paper' (sizes, cadence)"}
+        default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
+                                         "'cpu-bc-progress' or 'paper' (the paper's sizes and cadence, for a GPU)"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
