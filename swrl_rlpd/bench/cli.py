@@ -7,7 +7,7 @@ import argparse
 import importlib
 import json
 
-BENCHMARKS = ("controller", "env", "dataset", "learner", "train")
+BENCHMARKS = ("controller", "env", "dataset", "learner", "train", "scale")
 
 
 def _print(name: str, result: dict, as_json: bool) -> None:

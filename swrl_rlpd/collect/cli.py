@@ -7,6 +7,7 @@ import signal
 import sys
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
+from swrl_rlpd.executor import BackendConfig
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -19,7 +20,8 @@ def _run(args: argparse.Namespace) -> int:
 
     config = dataclass_from_args(CollectConfig, args)
     try:
-        result = collect_episodes(config, progress=not args.no_progress)
+        result = collect_episodes(config, progress=not args.no_progress,
+                                  backend=dataclass_from_args(BackendConfig, args))
     except CollectionFailed as failed:
         print(f"collect: {failed}", file=sys.stderr)
         raise
@@ -48,5 +50,6 @@ def register(subparsers) -> None:
     from swrl_rlpd.collect.collector import CollectConfig
 
     add_dataclass_args(parser, CollectConfig)
+    add_dataclass_args(parser, BackendConfig)  # where the episodes run; the writer stays here
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(func=_run)

@@ -1,17 +1,20 @@
 """Demonstration collection: the episode loop, worker processes, and crash-safe LeRobot writing.
 
-Episodes run in W processes (one env each) or in this process when W is 1; one writer (this
-process) appends every finished episode to the dataset. Crash safety: SIGINT and SIGTERM only set a
-flag while an episode is being written, and otherwise stop collection at once; whatever stops it
-(signal or exception), the episode in flight is dropped and the finished ones are finalized, so the
-dataset on disk always opens. Episode i of a dataset uses seed `seed + i`, so `--resume` continues
+Episodes run on an executor (swrl_rlpd/executor.py: W local processes, one env each, or this
+process when W is 1; or Ray tasks across a cluster); one writer (this process) is the only one that
+touches the dataset, and appends every finished episode to it in seed order. A worker only ever
+hands over a whole episode, so a worker that dies mid-episode (its task rerun by Ray) costs
+nothing: the episode is run again from its seed and written once.
+
+Crash safety: SIGINT and SIGTERM only set a flag while an episode is being written, and otherwise
+stop collection at once; whatever stops it (signal or exception), the episode in flight is dropped
+and the finished ones are finalized, so the dataset on disk always opens. Episode i of a dataset uses seed `seed + i`, so `--resume` continues
 the seed sequence instead of repeating it.
 """
 
 from __future__ import annotations
 
 import contextlib
-import multiprocessing as mp
 import shutil
 import signal
 from dataclasses import dataclass, field
@@ -24,6 +27,7 @@ from tqdm import tqdm
 import swrl_rlpd
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
+from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.policies.manual import ManualPolicy
 
@@ -140,32 +144,15 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
     return episode
 
 
-# --- worker processes: one env and one policy each ------------------------------------------------
-
-_worker: dict = {}
-
-
-def _init_worker(env_id: str, env_kwargs: dict, policy_factory) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer decides when to stop, not the workers
-    _worker["env"] = gym.make(env_id, **env_kwargs)
-    _worker["policy"] = policy_factory(_worker["env"])
+# --- workers: one env and one policy each, built once per worker process ----------------------
+def _make_worker(env_id: str, env_kwargs: dict, policy_factory) -> tuple:
+    env = gym.make(env_id, **env_kwargs)
+    return env, policy_factory(env)
 
 
-def _worker_episode(seed: int) -> dict[str, np.ndarray]:
-    return run_episode(_worker["env"], _worker["policy"], seed)
-
-
-def _episode_stream(config: CollectConfig, env, env_kwargs: dict, policy_factory, seeds: list[int], stack):
-    """Finished episodes in seed order: from this process, or from a pool of worker processes."""
-    if config.workers <= 1:
-        policy = policy_factory(env)
-        return (run_episode(env, policy, s) for s in seeds)
-    # spawn: each worker builds its own MuJoCo env from scratch instead of inheriting ours
-    pool = mp.get_context("spawn").Pool(
-        config.workers, initializer=_init_worker, initargs=(config.env, env_kwargs, policy_factory)
-    )
-    stack.callback(pool.terminate)  # on any exit: the episodes still in flight are dropped
-    return pool.imap(_worker_episode, seeds)
+def _worker_episode(worker: tuple, seed: int) -> dict[str, np.ndarray]:
+    env, policy = worker
+    return run_episode(env, policy, seed)
 
 
 def _check_resume_features(root: Path, existing: dict, expected: dict) -> None:
@@ -186,9 +173,11 @@ def collect_episodes(
     env_kwargs: dict | None = None,
     progress: bool = True,
     policy_factory=ManualPolicy,
+    backend: BackendConfig | None = None,
 ) -> CollectResult:
     """Collect `config.episodes` episodes of `policy_factory(env)` (the Manual controller by
-    default; a picklable callable when workers > 1) into the LeRobot dataset `config.out`.
+    default; a picklable callable when workers > 1 or on Ray) into the LeRobot dataset `config.out`,
+    the episodes run on `backend` (default: local processes).
 
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
@@ -246,8 +235,13 @@ def collect_episodes(
     written, frames, angles, stopped_by, failure = 0, 0, [], None, None
     bar = tqdm(total=wanted, unit="ep", desc=f"collect {object_name}", disable=not progress)
     try:
-        with contextlib.ExitStack() as stack, _SignalGuard() as guard:
-            episodes = _episode_stream(config, env, env_kwargs, policy_factory, seeds, stack)
+        with (
+            open_executor(backend, config.workers) as executor,
+            _SignalGuard() as guard,
+            # closed on any exit: the episodes still in flight are dropped
+            contextlib.closing(executor.map(_worker_episode, seeds, setup=_make_worker,
+                                            setup_args=(config.env, env_kwargs, policy_factory))) as episodes,
+        ):
             for episode in episodes:
                 with guard.deferred():  # a signal now waits until the episode is on disk
                     journal.write_episode(root, first + written, episode, seeds[written])  # survives a kill

@@ -1,4 +1,5 @@
-"""`swrl-rlpd eval --run RUN --env ID --method M [--checkpoint C] --cases paper|N|FILE --workers W`.
+"""`swrl-rlpd eval --run RUN --env ID --method M [--checkpoint C] --cases paper|N|FILE --workers W
+[--backend ray [--address auto|HOST:PORT]]`.
 
 Evaluates one method on one case set and writes `RUN/eval/<object>/<method>/` (see evaluate.py).
 The checkpoint defaults to the run's own (`RUN/checkpoint` for the SwRL trainers, `RUN` for BC), so
@@ -13,9 +14,11 @@ from pathlib import Path
 
 import gymnasium as gym
 
+from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
+from swrl_rlpd.executor import BackendConfig
 from swrl_rlpd.methods import NAMES
 
 
@@ -56,7 +59,8 @@ def _run(args: argparse.Namespace) -> int:
             "or pass --checkpoint"
         )
     spec = PolicySpec(args.method, args.env, checkpoint, stochastic=args.stochastic)
-    result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed)
+    backend = dataclass_from_args(BackendConfig, args)
+    result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend)
     print(json.dumps(result["summary"]))
     print(f"results: {run / 'eval' / name / spec.label}")
     return 0
@@ -71,7 +75,8 @@ def register(subparsers) -> None:
     parser.add_argument("--cases", default="paper", help="'paper', N (cases drawn from the ranges) or a cases.json")
     parser.add_argument("--case-seed", type=int, default=0, help="seed of the case generator")
     parser.add_argument("--seed", type=int, default=0, help="case i is reset with seed + i")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes (one env each)")
+    parser.add_argument("--workers", type=int, default=1, help="local worker processes (one env each)")
+    add_dataclass_args(parser, BackendConfig)  # each case a Ray task with --backend ray
     parser.add_argument("--stochastic", action="store_true",
                         help="RL methods sample their actions (seeded per case) instead of the mode; "
                              "results go to <method>-stochastic/")

@@ -13,15 +13,22 @@ and writes one report over all of them. Layout under `--out OUT`:
 Objects go one after the other (train, evaluate, rewrite the report), so the report fills in row by
 row. It can be stopped and run again with the same flags: a finished training run is kept, an unfinished
 one resumes from its last checkpoint, and an evaluation is redone only when its cases or its
-checkpoint changed. Training runs go `--jobs` at a time, each on one torch thread.
+checkpoint changed. Training runs go `--jobs` at a time, each on one torch thread (or two: parallel
+learners), in fresh processes.
+
+With `--backend ray` every training run is a Ray task asking for the CPUs its threads use and, with
+a GPU preset (`paper`), one GPU; evaluation cases are Ray tasks too. A task decides on its node
+whether to start or resume (a checkpoint in its run folder), so `--out` must be a path every node
+sees the same way (shared storage); a task whose worker died is rerun by Ray and resumes from the
+last checkpoint.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
-import multiprocessing as mp
 import shutil
 from pathlib import Path
 from typing import Optional
@@ -31,6 +38,7 @@ from tqdm import tqdm
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.registration import ENV_ID_OF
+from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.methods import LEARNED_NAMES
 
 SUMMARY = "train_summary.json"
@@ -38,6 +46,8 @@ CONFIG_FILE = "compare_config.json"
 # settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
 # cases may change: those are detected per run)
 FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs")
+# presets whose networks want a GPU (learners/presets.py: `paper` is ~740 ms per update on a CPU)
+GPU_PRESETS = ("paper",)
 
 
 @dataclasses.dataclass
@@ -58,8 +68,10 @@ class CompareConfig:
     )
     cases: str = dataclasses.field(default="paper", metadata={"help": "'paper' or N cases per object"})
     case_seed: int = dataclasses.field(default=0, metadata={"help": "seed of the case generator"})
-    jobs: int = dataclasses.field(default=2, metadata={"help": "training runs side by side"})
-    workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
+    jobs: int = dataclasses.field(
+        default=2, metadata={"help": "training runs side by side (local backend; on Ray the cluster's resources decide)"}
+    )
+    workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes (local backend)"})
     seed: int = 0
     bc_epochs: int = dataclasses.field(default=60, metadata={"help": "BC training epochs"})
     parallel_learners: Optional[bool] = dataclasses.field(
@@ -109,7 +121,21 @@ def training_tasks(config: CompareConfig, object_name: str) -> list[tuple[str, s
     return tasks
 
 
-def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, dict]:
+def _parallel_learners(config: CompareConfig) -> bool:
+    return config.jobs == 1 if config.parallel_learners is None else config.parallel_learners
+
+
+def run_resources(config: CompareConfig, method: str) -> dict:
+    """What one training run asks Ray for: a core per torch thread, and a GPU with a GPU preset."""
+    if method == "bc":
+        return {"num_cpus": 1}
+    resources = {"num_cpus": 2 if _parallel_learners(config) else 1}
+    if config.preset in GPU_PRESETS:
+        resources["num_gpus"] = 1
+    return resources
+
+
+def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, dict]:
     config, method, object_name, run = item
     if method == "bc":
         from swrl_rlpd.learners.bc import BCConfig, train_bc
@@ -131,34 +157,31 @@ def _train_one(item: tuple[CompareConfig, str, str, Path]) -> tuple[str, str, di
     train = SwRLConfig(
         env=ENV_ID_OF[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
-        parallel_learners=config.jobs == 1 if config.parallel_learners is None else config.parallel_learners,
+        parallel_learners=_parallel_learners(config),
     )
     summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
 
 
-def train_object(config: CompareConfig, object_name: str) -> None:
+def train_object(config: CompareConfig, object_name: str, backend: BackendConfig | None = None) -> None:
     tasks = training_tasks(config, object_name)
     if not tasks:
         return
-    items = [(config, *task) for task in tasks]
+    # absolute run folders: a Ray task may run in another working directory (on another node)
+    items = [(config, method, name, run.resolve()) for method, name, run in tasks]
     bar = tqdm(total=len(items), desc=f"compare: training on {object_name}", unit="run")
-    if config.jobs == 1:
-        outputs = map(_train_one, items)
-        pool = None
-    else:
-        # spawn: each run gets a fresh interpreter with its own torch thread setting
-        pool = mp.get_context("spawn").Pool(min(config.jobs, len(items)), maxtasksperchild=1)
-        outputs = pool.imap_unordered(_train_one, items)
     try:
-        for method, object_name, metrics in outputs:
-            bar.update()
-            tqdm.write(f"[compare] trained {method} on {object_name}: {json.dumps(metrics)}")
+        with (
+            open_executor(backend, config.jobs) as executor,
+            # fresh_process: each run gets a fresh interpreter with its own torch thread setting
+            contextlib.closing(executor.map(_train_one, items, ordered=False, fresh_process=True,
+                                            resources=lambda item: run_resources(config, item[1]))) as outputs,
+        ):
+            for method, name, metrics in outputs:
+                bar.update()
+                tqdm.write(f"[compare] trained {method} on {name}: {json.dumps(metrics)}")
     finally:
         bar.close()
-        if pool is not None:
-            pool.close()
-            pool.join()
 
 
 # --- evaluation ----------------------------------------------------------------------------------
@@ -175,7 +198,7 @@ def _newest_mtime(path: Path) -> float:
     return max((p.stat().st_mtime for p in path.rglob("*") if p.is_file()), default=0.0)
 
 
-def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
+def evaluate_object(config: CompareConfig, object_name: str, backend: BackendConfig | None = None) -> list[Path]:
     """Evaluate Manual and every method on the object's cases; returns their run folders."""
     from swrl_rlpd.envs.cases import make_case
     from swrl_rlpd.envs.objects import get_object
@@ -188,7 +211,7 @@ def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
     manual_run = Path(config.out) / object_name / "manual"
     manual = eval_dir(manual_run, object_name, "manual")
     if not _up_to_date(manual, cases, object_name, None):
-        evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed)
+        evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed, backend=backend)
     runs = []
     for method in config.methods:
         run = Path(config.out) / object_name / method
@@ -198,7 +221,8 @@ def evaluate_object(config: CompareConfig, object_name: str) -> list[Path]:
             # RMP against the one Manual evaluation on these cases (evaluate_method reuses it)
             shutil.copytree(manual, eval_dir(run, object_name, "manual"), dirs_exist_ok=True)
             tqdm.write(f"[compare] evaluating {method} on {len(cases)} {object_name} cases")
-            evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed)
+            evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed,
+                            backend=backend)
         runs.append(run)
     # last: the report takes a later folder's evaluation over an earlier one's, so Manual's row
     # links to its own folder, not to a method's copy
@@ -215,8 +239,9 @@ def _check_same_settings(config: CompareConfig, path: Path) -> None:
         raise ValueError(f"{path.parent} was made with {was}: keep those flags, or choose another --out")
 
 
-def run_compare(config: CompareConfig) -> Path:
-    """Object by object: train, evaluate, rewrite the report (so a long run shows results early)."""
+def run_compare(config: CompareConfig, backend: BackendConfig | None = None) -> Path:
+    """Object by object: train, evaluate, rewrite the report (so a long run shows results early);
+    the training runs and evaluation cases run on `backend` (default: local processes)."""
     from swrl_rlpd.eval.report import build_report
 
     out = Path(config.out)
@@ -225,15 +250,15 @@ def run_compare(config: CompareConfig) -> Path:
     save_config(config, out / CONFIG_FILE)
     runs: list[Path] = []
     for object_name in config.objects:
-        train_object(config, object_name)
-        runs += evaluate_object(config, object_name)
+        train_object(config, object_name, backend)
+        runs += evaluate_object(config, object_name, backend)
         report = build_report(runs, out / "report")
         print(f"[compare] {object_name} done; report: {report}")
     return report
 
 
 def _run(args: argparse.Namespace) -> int:
-    run_compare(dataclass_from_args(CompareConfig, args))
+    run_compare(dataclass_from_args(CompareConfig, args), dataclass_from_args(BackendConfig, args))
     return 0
 
 
@@ -242,4 +267,5 @@ def register(subparsers) -> None:
         "compare", help="Table I: train every method on every object, evaluate on the same cases, report"
     )
     add_dataclass_args(parser, CompareConfig)
+    add_dataclass_args(parser, BackendConfig)  # where it runs, not what: not part of compare_config.json
     parser.set_defaults(func=_run)

@@ -1,8 +1,11 @@
-"""The evaluation runner: one method on one case set, in parallel worker processes.
+"""The evaluation runner: one method on one case set, on an executor (swrl_rlpd/executor.py:
+local worker processes, or Ray tasks across a cluster).
 
 A policy is built inside each worker from a picklable `PolicySpec` (method name + checkpoint path),
 so nothing with open files or torch threads crosses a process boundary. Each worker owns one env
-and runs whole episodes; the parent collects per-case metrics and traces behind a tqdm bar.
+and runs whole episodes; the parent collects per-case metrics and traces behind a tqdm bar. A case
+is reset with its own seed (and, for sampled actions, seeds torch with it) and every worker runs
+torch on one thread, so the metrics do not depend on which worker or backend ran the case.
 
 Layout written for `--run RUN`: `RUN/eval/<object>/<method>/` with
 - `cases.json`    the evaluated cases (the exact dicts passed to `reset(options={"case": ...})`);
@@ -15,7 +18,9 @@ same cases, and evaluated there first otherwise.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import dataclasses
 import json
 import multiprocessing as mp
 import os
@@ -30,6 +35,7 @@ import swrl_rlpd  # noqa: F401  (registers the envs, also inside spawned workers
 from swrl_rlpd.envs.cases import load_cases, make_case, save_cases
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
+from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.methods import NAMES, RL_NAMES
 
 
@@ -109,56 +115,50 @@ def run_episode(env: gym.Env, policy, case: dict, seed: int) -> tuple[dict, dict
     return result, traces
 
 
-# --- worker processes: one env + one policy each, built once ------------------------------------
-_worker: dict = {}
-
-
-def _init_worker(spec: PolicySpec, env_kwargs: dict) -> None:
+# --- workers: one env + one policy each, built once per worker process -------------------------
+def _make_worker(spec: PolicySpec, env_kwargs: dict) -> tuple:
     import torch
 
     torch.set_num_threads(1)  # W workers on W cores; intra-op threads would oversubscribe them
     env = gym.make(spec.env_id, **env_kwargs)
-    _worker.update(env=env, policy=make_policy(spec, env), stochastic=spec.stochastic)
+    return env, make_policy(spec, env), spec.stochastic
 
 
-def _run_case(item: tuple[int, dict, int]) -> tuple[int, dict, dict]:
+def _run_case(worker: tuple, item: tuple[int, dict, int]) -> tuple[int, dict, dict]:
+    env, policy, stochastic = worker
     index, case, seed = item
-    if _worker["stochastic"]:
+    if stochastic:
         import torch
 
         torch.manual_seed(seed)  # the sampled actions depend on the case, not on the worker's history
-    result, traces = run_episode(_worker["env"], _worker["policy"], case, seed)
+    result, traces = run_episode(env, policy, case, seed)
     return index, result, traces
 
 
 def evaluate_cases(
-    spec: PolicySpec, cases: list[dict], workers: int = 1, seed: int = 0, env_kwargs: dict | None = None
+    spec: PolicySpec, cases: list[dict], workers: int = 1, seed: int = 0, env_kwargs: dict | None = None,
+    backend: BackendConfig | None = None,
 ) -> tuple[list[dict], list[dict]]:
-    """Per-case metrics and traces, in case order; case i is reset with seed + i."""
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    env_kwargs = env_kwargs or {}
+    """Per-case metrics and traces, in case order; case i is reset with seed + i. The cases run on
+    `backend` (default: `workers` local processes)."""
+    if spec.checkpoint:  # a worker may start elsewhere (a Ray worker, another node's cwd)
+        spec = dataclasses.replace(spec, checkpoint=str(Path(spec.checkpoint).resolve()))
     items = [(i, case, seed + i) for i, case in enumerate(cases)]
     results: list = [None] * len(cases)
     traces: list = [None] * len(cases)
     bar = tqdm(total=len(cases), desc=f"eval {spec.label}", unit="case")
-    if workers == 1:
-        _init_worker(spec, env_kwargs)
-        outputs = map(_run_case, items)
-        pool = None
-    else:
-        pool = mp.get_context("spawn").Pool(workers, initializer=_init_worker, initargs=(spec, env_kwargs))
-        outputs = pool.imap_unordered(_run_case, items)
     try:
-        for index, result, trace in outputs:
-            results[index], traces[index] = result, trace
-            bar.update()
-            bar.set_postfix(articulated=f"{result['articulated']:.3g}")
+        with (
+            open_executor(backend, workers) as executor,
+            contextlib.closing(executor.map(_run_case, items, setup=_make_worker,
+                                            setup_args=(spec, env_kwargs or {}), ordered=False)) as outputs,
+        ):
+            for index, result, trace in outputs:
+                results[index], traces[index] = result, trace
+                bar.update()
+                bar.set_postfix(articulated=f"{result['articulated']:.3g}")
     finally:
         bar.close()
-        if pool is not None:
-            pool.terminate()
-        _worker.clear()
     return results, traces
 
 
@@ -187,11 +187,12 @@ def _write(folder: Path, spec: PolicySpec, cases: list[dict], per_case: list[dic
             writer.writerow({"case": i, **row})
 
 
-def _manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict) -> list[dict]:
+def _manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict,
+                    backend: BackendConfig | None) -> list[dict]:
     folder = eval_dir(run, name, "manual")
     if (folder / "results.json").exists() and load_cases(folder / "cases.json", name) == cases:
         return read_results(folder)["per_case"]
-    return evaluate_method(run, PolicySpec("manual", env_id), cases, workers, seed, env_kwargs)["per_case"]
+    return evaluate_method(run, PolicySpec("manual", env_id), cases, workers, seed, env_kwargs, backend)["per_case"]
 
 
 def evaluate_method(
@@ -201,19 +202,21 @@ def evaluate_method(
     workers: int = 1,
     seed: int = 0,
     env_kwargs: dict | None = None,
+    backend: BackendConfig | None = None,
 ) -> dict:
-    """Evaluate `spec` on `cases`, compute RMP against Manual on the same cases, write the folder."""
+    """Evaluate `spec` on `cases` (on `backend`), compute RMP against Manual on the same cases,
+    write the folder."""
     env_kwargs = env_kwargs or {}
     probe = gym.make(spec.env_id, **env_kwargs)
     name = object_name(probe)
     make_policy(spec, probe)  # a bad checkpoint fails here, not in a pool initializer (which respawns)
     probe.close()
     cases = [make_case(get_object(name), case) for case in cases]  # the form cases.json stores
-    per_case, traces = evaluate_cases(spec, cases, workers, seed, env_kwargs)
+    per_case, traces = evaluate_cases(spec, cases, workers, seed, env_kwargs, backend)
     if spec.method == "manual":
         manual = per_case
     else:
-        manual = _manual_results(Path(run), spec.env_id, name, cases, workers, seed, env_kwargs)
+        manual = _manual_results(Path(run), spec.env_id, name, cases, workers, seed, env_kwargs, backend)
     theta_manual = np.array([c["articulated"] for c in manual])
     for case_metrics, value in zip(per_case, metrics.rmp([c["articulated"] for c in per_case], theta_manual)):
         case_metrics["rmp"] = float(value)
