@@ -1,0 +1,144 @@
+"""The Ray backend against a local Ray instance (2 CPUs) that this module starts and shuts down:
+evaluation gives the local backend's per-case metrics, a collection whose worker is killed
+mid-episode still ends with every requested episode whole and once, and a tiny compare runs
+through (and a second run redoes nothing)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import ray
+
+from swrl_rlpd.collect.collector import CollectConfig, collect_episodes, run_episode
+from swrl_rlpd.datasets import lerobot_io, schema
+from swrl_rlpd.datasets.validate import validate_dataset
+from swrl_rlpd.eval.cases import evaluation_cases
+from swrl_rlpd.eval.compare import CompareConfig, run_compare, training_tasks
+from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_cases
+from swrl_rlpd.executor import BackendConfig
+from swrl_rlpd.policies.manual import ManualPolicy
+
+TESTS = Path(__file__).resolve().parent
+ENV = "swrl_rlpd/Drawer-v0"  # the shortest episodes
+def _free_ports(n: int) -> list[int]:
+    socks = [socket.socket() for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    """A one-node Ray cluster with 2 CPUs, started as `ray start --head --block` (stopped by its pid)
+    and joined through `--address`. The agents get fixed ports: with port 0 the raylet waits a fixed
+    time for them to report theirs, which a busy machine can miss."""
+    head, *agents = _free_ports(5)
+    # the workers import this module (the killing policy below) from tests/
+    env = {**os.environ, "HF_HUB_OFFLINE": "1",
+           "PYTHONPATH": os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH", "")) if p)}
+    cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block", "--num-cpus=2",
+           f"--port={head}", "--include-dashboard=false", "--disable-usage-stats",
+           f"--dashboard-agent-grpc-port={agents[0]}", f"--dashboard-agent-listen-port={agents[1]}",
+           f"--runtime-env-agent-port={agents[2]}", f"--metrics-export-port={agents[3]}"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    address = f"127.0.0.1:{head}"
+    try:
+        for attempt in range(60):  # the head takes a while to come up on a busy machine
+            try:
+                ray.init(address=address, configure_logging=False)
+                break
+            except ConnectionError:
+                if proc.poll() is not None or attempt == 59:
+                    raise
+        assert ray.cluster_resources()["CPU"] == 2
+        yield address
+    finally:
+        ray.shutdown()
+        proc.send_signal(signal.SIGTERM)  # --block: the head stops every process it started
+        proc.wait(timeout=120)
+
+
+RAY = BackendConfig(backend="ray")
+
+
+def test_eval_on_ray_gives_the_local_per_case_metrics():
+    cases = evaluation_cases("drawer", 3, 0)
+    spec = PolicySpec("manual", ENV)
+    local_metrics, local_traces = evaluate_cases(spec, cases, workers=1, seed=5)
+    ray_metrics, ray_traces = evaluate_cases(spec, cases, workers=1, seed=5, backend=RAY)
+    assert ray_metrics == local_metrics and ray_traces == local_traces
+    assert len({m["articulated"] for m in ray_metrics}) == 3  # three different episodes, not one thrice
+
+
+class KillOnceMidEpisode(ManualPolicy):
+    """Manual, but the first worker to reach step 20 of the episode reset with `KILL_SEED` dies
+    there (SIGKILL: no cleanup, as an OOM kill or a lost node); a marker file makes it happen once."""
+
+    KILL_SEED = 1
+
+    def __init__(self, env, marker: str):
+        super().__init__(env)
+        self.marker, self.steps = Path(marker), 0
+        self.base = env.unwrapped
+
+    def reset(self):
+        super().reset()
+        self.steps = 0
+
+    def act(self, obs):
+        self.steps += 1
+        if self.steps == 20 and self.base.np_random_seed == self.KILL_SEED and not self.marker.exists():
+            self.marker.write_text(str(os.getpid()))
+            os.kill(os.getpid(), signal.SIGKILL)
+        return super().act(obs)
+
+
+class _Factory:
+    def __init__(self, marker: Path):
+        self.marker = str(marker)
+
+    def __call__(self, env):
+        return KillOnceMidEpisode(env, self.marker)
+
+
+def test_collection_with_a_worker_killed_mid_episode_writes_every_episode_once(tmp_path):
+    marker, out = tmp_path / "killed", tmp_path / "drawer"
+    result = collect_episodes(CollectConfig(env=ENV, episodes=3, out=str(out), seed=0), progress=False,
+                              policy_factory=_Factory(marker), backend=RAY)
+    assert marker.exists()  # a worker did die mid-episode
+    assert result.episodes_written == 3 and result.total_episodes == 3
+    assert validate_dataset(out) == []
+    assert lerobot_io.read_collection_meta(out)["seeds"] == [0, 1, 2]
+    # the killed episode was run again from its seed and written whole: it is the one a plain run gives
+    episodes = list(lerobot_io.iter_episodes(out))
+    import gymnasium as gym
+
+    env = gym.make(ENV)
+    rerun = run_episode(env, ManualPolicy(env), seed=KillOnceMidEpisode.KILL_SEED)
+    env.close()
+    assert np.array_equal(episodes[1][schema.OBS_STATE], rerun[schema.OBS_STATE])
+    assert len(episodes[1][schema.DONE]) > 20
+
+
+def test_tiny_compare_runs_through_on_ray(tmp_path):
+    config = CompareConfig(out=str(tmp_path / "t1"), objects=("drawer",), methods=("swrl-sk", "bc"),
+                           steps=20, cases="1", bc_epochs=1)
+    report = run_compare(config, RAY).read_text()
+    dr = tmp_path / "t1" / "drawer"
+    assert json.loads((dr / "swrl-sk/train_summary.json").read_text())["env_steps"] == 20
+    for method in ("swrl-sk", "bc"):
+        results = json.loads((dr / method / "eval/drawer" / method / "results.json").read_text())
+        assert results["summary"]["n_cases"] == 1
+        assert f"eval/drawer/{method}/results.json" in report
+    assert training_tasks(config, "drawer") == []  # finished runs are skipped by the next run
