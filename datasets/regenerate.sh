@@ -9,7 +9,7 @@ collect() {  # collect <env id> <episodes> <folder>
   "$PYTHON" -m swrl_rlpd.cli collect --env "$1" --episodes "$2" --out "datasets/$3" --seed 0 --workers 2 --no-progress
   "$PYTHON" -m swrl_rlpd.cli dataset validate "datasets/$3"
 }
-collect swrl_rlpd/HandwheelValve-v0 10 handwheel_manual
-collect swrl_rlpd/LeverValve-v0 10 lever_manual
+collect swrl_rlpd/HandwheelValve-v0 50 handwheel_manual
+collect swrl_rlpd/LeverValve-v0 50 lever_manual
 collect swrl_rlpd/Door-v0 5 door_manual
 collect swrl_rlpd/Drawer-v0 5 drawer_manual

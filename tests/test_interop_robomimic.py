@@ -23,7 +23,8 @@ from swrl_rlpd.envs.flat_action import force_index_to_continuous
 def test_export_has_robomimic_layout_and_round_trips(tmp_path):
     root = shipped_dataset("lever")
     out = tmp_path / "lever.h5"
-    assert export_hdf5(root, out) == 10
+    n_demos = int(lerobot_io.read_info(root)["total_episodes"])
+    assert n_demos >= 10 and export_hdf5(root, out) == n_demos
     frames = lerobot_io.read_frames(root)
     with h5py.File(out, "r") as f:
         data = f["data"]
@@ -32,7 +33,7 @@ def test_export_has_robomimic_layout_and_round_trips(tmp_path):
         assert env_args["env_name"] == "swrl_rlpd/LeverValve-v0" and env_args["env_kwargs"] == {}
         gym.make(env_args["env_name"], **env_args["env_kwargs"]).close()  # what robomimic's EnvGym does
         demos = sorted(data.keys(), key=lambda k: int(k.split("_")[1]))
-        assert demos == [f"demo_{i}" for i in range(10)]
+        assert demos == [f"demo_{i}" for i in range(n_demos)]
         assert int(data.attrs["total"]) == sum(int(data[d].attrs["num_samples"]) for d in demos) == len(frames["index"])
         for name in demos:
             demo = data[name]
@@ -46,7 +47,9 @@ def test_export_has_robomimic_layout_and_round_trips(tmp_path):
             assert np.isin(actions[:, 0], force_index_to_continuous(np.arange(4), 4)).all()
         train, valid = (list(f[f"mask/{key}"][()]) for key in ("train", "valid"))
         assert all(isinstance(d, bytes) for d in train + valid)
-        assert valid == [b"demo_9"] and sorted(train + valid) == sorted(d.encode() for d in demos)
+        n_valid = round(0.1 * n_demos)  # the last tenth of the demos
+        assert valid == [f"demo_{i}".encode() for i in range(n_demos - n_valid, n_demos)]
+        assert sorted(train + valid) == sorted(d.encode() for d in demos)
     import_hdf5(out, tmp_path / "back")
     back = lerobot_io.read_frames(tmp_path / "back")
     for key in (schema.ACTION, schema.ACTION_FORCE, schema.ACTION_REDUNDANT, schema.OBS_STATE, schema.REWARD_SK):
