@@ -97,7 +97,7 @@ class LocalExecutor:
             ordered: bool = True, fresh_process: bool = False, resources: Callable | None = None) -> Iterator:
         """`resources` is Ray's business; here every worker takes one item at a time."""
         items = list(items)
-        if self.workers == 1 or len(items) <= 1:
+        if self.workers == 1:
             state = setup(*setup_args) if setup else None
             return (task(state, item) for item in items)
         return self._pool_map(task, items, setup, setup_args, ordered, fresh_process)

@@ -11,8 +11,10 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import ray
@@ -28,6 +30,7 @@ from swrl_rlpd.policies.manual import ManualPolicy
 
 TESTS = Path(__file__).resolve().parent
 ENV = "swrl_rlpd/Drawer-v0"  # the shortest episodes
+KILL_MARKER = "SWRL_TEST_KILL_MARKER"
 def _free_ports(n: int) -> list[int]:
     socks = [socket.socket() for _ in range(n)]
     for s in socks:
@@ -38,31 +41,42 @@ def _free_ports(n: int) -> list[int]:
     return ports
 
 
-@pytest.fixture(scope="module", autouse=True)
-def local_ray():
-    """A one-node Ray cluster with 2 CPUs, started as `ray start --head --block` (stopped by its pid)
-    and joined through `--address`. The agents get fixed ports: with port 0 the raylet waits a fixed
-    time for them to report theirs, which a busy machine can miss."""
+def _start_head(env: dict, log: Path) -> tuple[subprocess.Popen | None, str]:
+    """`ray start --head --block` with 2 CPUs: (its process once the runtime is up, or None when it
+    died starting, the head's address)."""
     head, *agents = _free_ports(5)
-    # the workers import this module (the killing policy below) from tests/
-    env = {**os.environ, "HF_HUB_OFFLINE": "1",
-           "PYTHONPATH": os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH", "")) if p)}
     cmd = [str(Path(sys.executable).with_name("ray")), "start", "--head", "--block", "--num-cpus=2",
            f"--port={head}", "--include-dashboard=false", "--disable-usage-stats",
            f"--dashboard-agent-grpc-port={agents[0]}", f"--dashboard-agent-listen-port={agents[1]}",
            f"--runtime-env-agent-port={agents[2]}", f"--metrics-export-port={agents[3]}"]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    address = f"127.0.0.1:{head}"
+    with open(log, "w") as out:
+        proc = subprocess.Popen(cmd, env=env, stdout=out, stderr=subprocess.STDOUT)
+    while "Ray runtime started" not in log.read_text():
+        if proc.poll() is not None:
+            return None, ""
+        time.sleep(0.5)
+    return proc, f"127.0.0.1:{head}"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray(tmp_path_factory):
+    """A one-node Ray cluster with 2 CPUs, started as `ray start --head --block` (stopped by its pid)
+    and joined through `--address`; yields the kill marker's path. On a busy machine the raylet can
+    miss its fixed wait for the agents to report their ports and exit: the head is started again."""
+    marker = tmp_path_factory.mktemp("kill") / "killed"
+    # the workers inherit the head's environment: the marker, and tests/ to import this module from
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", KILL_MARKER: str(marker),
+           "PYTHONPATH": os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH", "")) if p)}
+    for attempt in range(3):
+        proc, address = _start_head(env, marker.with_name(f"head{attempt}.log"))
+        if proc is not None:
+            break
+    else:
+        pytest.fail(f"the Ray head did not start in 3 tries; its output: {marker.parent}/head*.log")
     try:
-        for attempt in range(60):  # the head takes a while to come up on a busy machine
-            try:
-                ray.init(address=address, configure_logging=False)
-                break
-            except ConnectionError:
-                if proc.poll() is not None or attempt == 59:
-                    raise
+        ray.init(address=address, configure_logging=False)
         assert ray.cluster_resources()["CPU"] == 2
-        yield address
+        yield marker
     finally:
         ray.shutdown()
         proc.send_signal(signal.SIGTERM)  # --block: the head stops every process it started
@@ -83,13 +97,14 @@ def test_eval_on_ray_gives_the_local_per_case_metrics():
 
 class KillOnceMidEpisode(ManualPolicy):
     """Manual, but the first worker to reach step 20 of the episode reset with `KILL_SEED` dies
-    there (SIGKILL: no cleanup, as an OOM kill or a lost node); a marker file makes it happen once."""
+    there (SIGKILL: no cleanup, as an OOM kill or a lost node); a marker file (its path from the
+    head's environment, which the workers inherit) makes it happen once."""
 
     KILL_SEED = 1
 
-    def __init__(self, env, marker: str):
+    def __init__(self, env):
         super().__init__(env)
-        self.marker, self.steps = Path(marker), 0
+        self.marker, self.steps = Path(os.environ[KILL_MARKER]), 0
         self.base = env.unwrapped
 
     def reset(self):
@@ -104,26 +119,17 @@ class KillOnceMidEpisode(ManualPolicy):
         return super().act(obs)
 
 
-class _Factory:
-    def __init__(self, marker: Path):
-        self.marker = str(marker)
-
-    def __call__(self, env):
-        return KillOnceMidEpisode(env, self.marker)
-
-
-def test_collection_with_a_worker_killed_mid_episode_writes_every_episode_once(tmp_path):
-    marker, out = tmp_path / "killed", tmp_path / "drawer"
+def test_collection_with_a_worker_killed_mid_episode_writes_every_episode_once(tmp_path, local_ray):
+    out = tmp_path / "drawer"
     result = collect_episodes(CollectConfig(env=ENV, episodes=3, out=str(out), seed=0), progress=False,
-                              policy_factory=_Factory(marker), backend=RAY)
-    assert marker.exists()  # a worker did die mid-episode
+                              policy_factory=KillOnceMidEpisode, backend=RAY)
+    marker = local_ray
+    assert marker.exists() and int(marker.read_text()) != os.getpid()  # a worker did die mid-episode
     assert result.episodes_written == 3 and result.total_episodes == 3
     assert validate_dataset(out) == []
     assert lerobot_io.read_collection_meta(out)["seeds"] == [0, 1, 2]
     # the killed episode was run again from its seed and written whole: it is the one a plain run gives
     episodes = list(lerobot_io.iter_episodes(out))
-    import gymnasium as gym
-
     env = gym.make(ENV)
     rerun = run_episode(env, ManualPolicy(env), seed=KillOnceMidEpisode.KILL_SEED)
     env.close()
