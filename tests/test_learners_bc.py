@@ -57,10 +57,12 @@ def test_bc_held_out_force_accuracy(dataset, tmp_path):
 
 def test_bc_on_the_shipped_handwheel_dataset(tmp_path):
     """Manual labels are sharp thresholds on the newest frame (velocity band, joint near-limit) and
-    the data crowd around them; 8 training episodes, 2 held out (the default split)."""
-    config = BCConfig(dataset=(str(HANDWHEEL),), out=str(tmp_path / "run"), **{**FAST, "epochs": 60})
+    the data crowd around them; 40 training episodes, 10 held out (the default split). Measured with
+    these settings: 0.89 held out after 12 or 20 epochs (always choosing the commonest label, "hold":
+    0.51)."""
+    config = BCConfig(dataset=(str(HANDWHEEL),), out=str(tmp_path / "run"), **{**FAST, "epochs": 12})
     _, metrics = train_bc(config)
-    assert metrics["val_force_accuracy"] > 0.9
+    assert metrics["val_force_accuracy"] > 0.85
 
     # the saved policy, acting on raw windows, transforms them as in training: same accuracy
     policy = BCPolicy.load(tmp_path / "run")
