@@ -14,10 +14,10 @@ COMMANDS = {
     "train": "swrl_rlpd.learners.cli",
     "eval": "swrl_rlpd.eval.cli",
     "report": "swrl_rlpd.eval.report_cli",
-    "compare": "swrl_rlpd.eval.compare",
+    "compare": "swrl_rlpd.pipelines.compare",
     "plan": "swrl_rlpd.planning.cli",
     "bench": "swrl_rlpd.bench.cli",
-    "demo": "swrl_rlpd.demo",
+    "demo": "swrl_rlpd.pipelines.demo",
 }
 
 

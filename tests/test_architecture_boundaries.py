@@ -18,6 +18,7 @@ FORBIDDEN = {
     "collect": {"learners", "eval", "planning", "bench", "pipelines"},
     "eval": {"collect", "bench", "pipelines"},
     "planning": {"collect", "learners", "bench", "pipelines"},
+    "bench": {"pipelines"},
 }
 
 

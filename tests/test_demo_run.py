@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from swrl_rlpd.demo import MARKER, DemoConfig, run_demo
+from swrl_rlpd.pipelines.demo import MARKER, DemoConfig, run_demo
 
 
 def test_demo_writes_every_output_and_replaces_only_its_own_folder(tmp_path, capsys):

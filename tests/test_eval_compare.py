@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from swrl_rlpd.eval.compare import CompareConfig, run_compare, training_tasks
+from swrl_rlpd.pipelines.compare import CompareConfig, run_compare, training_tasks
 
 
 def _mtimes(folder):

@@ -23,9 +23,9 @@ from swrl_rlpd.collect.collector import CollectConfig, collect_episodes, run_epi
 from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.datasets.validate import validate_dataset
 from swrl_rlpd.eval.cases import evaluation_cases
-from swrl_rlpd.eval.compare import CompareConfig, run_compare, training_tasks
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_cases
 from swrl_rlpd.executor import BackendConfig
+from swrl_rlpd.pipelines.compare import CompareConfig, run_compare, training_tasks
 from swrl_rlpd.policies.manual import ManualPolicy
 
 TESTS = Path(__file__).resolve().parent

@@ -167,7 +167,7 @@ def test_optional_bool_flags_parse_as_booleans():
     import argparse
 
     from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
-    from swrl_rlpd.eval.compare import CompareConfig
+    from swrl_rlpd.pipelines.compare import CompareConfig
 
     parser = argparse.ArgumentParser()
     add_dataclass_args(parser, CompareConfig)
