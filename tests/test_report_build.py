@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from tiny_agent import TINY
 
 from swrl_rlpd.eval.cases import evaluation_cases
@@ -44,3 +46,15 @@ def test_report_from_short_runs(tmp_path):
     assert (out / "manipulability_handwheel.png").stat().st_size > 0
     assert "training_return_handwheel.png" in text and "manipulability_handwheel.png" in text
     assert (out / "snapshot_handwheel.png").exists() or "snapshot of handwheel skipped" in text
+
+
+def test_report_shows_the_planning_baseline_beside_the_papers_figures(tmp_path):
+    """`swrl-rlpd plan` writes RUN/eval/<object>/cbirrt/; the report gives it its own section."""
+    shipped = Path(__file__).resolve().parents[1] / "results" / "cbirrt_cpu" / "handwheel_default"
+    path = build_report([shipped], tmp_path / "report", snapshots=False)
+    text = path.read_text()
+    section = text.split("## Planning baseline (CBiRRT)", 1)[1]
+    row = next(line for line in section.splitlines() if line.startswith("| handwheel"))
+    assert "297.9 deg (+193.8%), 380.56 s" in row  # the paper's CBiRRT on the valve
+    assert "cbirrt/results.json" in row
+    assert "| handwheel | Manual |" in text  # the Manual evaluation of the same run is in the main details

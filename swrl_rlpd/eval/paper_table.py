@@ -16,6 +16,15 @@ OBJECT_TITLES = {
     "drawer": "drawer",
 }
 
+# The paper's CBiRRT comparison (section "Comparison with Planning Method"), 10 planning attempts
+# each: the valve-turning task (the paper does not say which valve; we compare the handwheel) and the
+# door. Its SwRL figures there (valve 272.2 deg, RMP 168.1 %) differ from Table I's.
+PAPER_PLANNING: dict[str, dict[str, float]] = {
+    "handwheel": {"articulated": 297.9, "rmp": 193.8, "planning_time_s": 380.56},
+    "door": {"articulated": 32.0, "rmp": -12.8, "planning_time_s": 0.42},
+}
+PLANNING_METHOD = "cbirrt"  # the folder `swrl-rlpd plan` writes its evaluation to
+
 # object -> method -> (average articulated joint position, RMP in %)
 PAPER_TABLE_I: dict[str, dict[str, tuple[float, float | None]]] = {
     "handwheel": {

@@ -18,7 +18,13 @@ from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.registration import ENV_IDS
 from swrl_rlpd.eval import plots
 from swrl_rlpd.eval.evaluate import PolicySpec, render_final_pose
-from swrl_rlpd.eval.paper_table import OBJECT_TITLES, OBJECTS, PAPER_TABLE_I
+from swrl_rlpd.eval.paper_table import (
+    OBJECT_TITLES,
+    OBJECTS,
+    PAPER_PLANNING,
+    PAPER_TABLE_I,
+    PLANNING_METHOD,
+)
 from swrl_rlpd.methods import NAMES, TITLES
 
 TRAIN_CONFIG = "config.json"
@@ -42,7 +48,8 @@ class EvalEntry:
 
 
 def find_evaluations(runs: list[Path]) -> dict[tuple[str, str], EvalEntry]:
-    """(object, method) -> its evaluation; a later run folder overrides an earlier one."""
+    """(object, method) -> its evaluation (the Table I methods and the planning baseline); a later
+    run folder overrides an earlier one."""
     found: dict[tuple[str, str], EvalEntry] = {}
     for run in runs:
         for path in sorted(run.glob("eval/*/*/results.json")):
@@ -91,6 +98,8 @@ def _details(evals: dict, out: Path) -> list[str]:
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (obj, method), entry in sorted(evals.items()):
+        if method not in NAMES:
+            continue  # the planning baseline has its own section
         s = entry.summary
         prismatic = get_object(obj).prismatic
         terminations = ", ".join(f"{k or 'running'}: {v}" for k, v in sorted(s["terminations"].items()))
@@ -101,6 +110,33 @@ def _details(evals: dict, out: Path) -> list[str]:
             f"+- {_fmt(s['articulated_std'], prismatic)} | {s['rmp_mean']:+.1f}% | "
             f"{s['manipulability_mean']:.4f} | {s['episode_time_mean_s']:.2f} | {terminations} | "
             f"`{checkpoint}` | [{rel}]({rel / 'results.json'}) |"
+        )
+    return lines
+
+
+def _planning(evals: dict, out: Path) -> list[str]:
+    """The CBiRRT rows (`swrl-rlpd plan`), beside the paper's figures, where a run folder has them."""
+    rows = [(obj, entry) for (obj, method), entry in sorted(evals.items()) if method == PLANNING_METHOD]
+    if not rows:
+        return []
+    lines = [
+        "",
+        "## Planning baseline (CBiRRT)",
+        "",
+        "| object | attempts | solved | planning time [s] | articulated (all attempts) | RMP | object-joint reversals | "
+        "the paper | results |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for obj, entry in rows:
+        s, prismatic = entry.summary, get_object(obj).prismatic
+        paper = PAPER_PLANNING.get(obj)
+        paper_cell = (f"{_fmt(paper['articulated'], prismatic)} ({paper['rmp']:+.1f}%), {paper['planning_time_s']} s"
+                      if paper else "-")
+        rel = Path(_relative(entry.folder, out))
+        lines.append(
+            f"| {obj} | {s['n_attempts']} | {s['plan_success_rate']:.0%} | {s['planning_time_mean_s']:.1f} | "
+            f"**{_fmt(s['articulated_mean'], prismatic)}** | {s['rmp_mean']:+.1f}% | {s['executed_reversals_mean']:.1f} | "
+            f"{paper_cell} | [{rel}]({rel / 'results.json'}) |"
         )
     return lines
 
@@ -196,6 +232,7 @@ def build_report(runs: list[str | Path], out: str | Path, snapshots: bool = True
         "## Evaluations",
         "",
         *_details(evals, out),
+        *_planning(evals, out),
         "",
         "## Training runs",
         "",
