@@ -9,6 +9,8 @@ import pytest
 
 pytest.importorskip("ompl", reason="the planning extra (make install installs it)")
 
+from ompl import util as ou  # noqa: E402
+
 import swrl_rlpd  # noqa: F401,E402
 from swrl_rlpd.envs.articulated_env import EnvConfig  # noqa: E402
 from swrl_rlpd.planning.baseline import run_attempt  # noqa: E402
@@ -22,8 +24,11 @@ from swrl_rlpd.planning.constraint import CODIM, DIM, N_ARM, HeldGrasp  # noqa: 
 from swrl_rlpd.planning.execute import ExecutionConfig  # noqa: E402
 
 HANDWHEEL = "swrl_rlpd/HandwheelValve-v0"
-# RRT-Connect's sampling is seeded by OMPL from the clock: a single attempt can time out, so the
-# tests that need a path try a few times
+# OMPL seeds its samplers from the clock unless told otherwise; an attempt can time out, so the tests
+# that need a path reset OMPL's seed generator first (each attempt's samplers then draw the same
+# numbers on every machine: measured, with this seed the default handwheel is solved by the second
+# attempt in about 3 s of the 20 s limit) and try a few attempts
+OMPL_SEED = 2
 ATTEMPTS = 4
 
 
@@ -36,6 +41,7 @@ def handwheel():
 
 
 def _plan_until_success(held, config):
+    ou.RNG.setSeed(OMPL_SEED)  # OMPL logs that sampling has started already; the reset still holds
     for seed in range(ATTEMPTS):
         result = plan(held, config, seed=seed)
         if result.success:
@@ -90,6 +96,7 @@ def test_a_plan_that_cannot_finish_is_a_failure_not_an_error(handwheel):
 
 def test_the_executed_plan_turns_the_default_handwheel(handwheel):
     case = dict(handwheel.unwrapped.case)
+    ou.RNG.setSeed(OMPL_SEED)
     for attempt in range(ATTEMPTS):
         row, traces = run_attempt(handwheel, case, 0, attempt, PlannerConfig(time_limit=20.0), ExecutionConfig())
         if row["plan_success"]:
