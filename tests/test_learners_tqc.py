@@ -269,3 +269,39 @@ def test_obs_norm_fits_every_network_and_is_saved():
         assert torch.allclose(state[k.replace("mean", "std")], torch.tensor([1.0, 0.01, 2.0]))  # floored
     with pytest.raises(ValueError, match="non-finite"):
         agent.fit_obs_norm(torch.tensor([[float("nan"), 0.0, 0.0]]))
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_bc_normalise_q_makes_the_actor_gradient_independent_of_the_reward_scale(discrete):
+    """TD3+BC's scaling: with the temperature ~0, a critic whose values are 100x larger (a reward
+    100x larger) leaves the actor's gradient as it was, so bc_weight means the same on R_SR (Q ~100)
+    as on a unit reward; without the option the Q term's gradient grows 100x against the BC term's."""
+    obs_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    space = gym.spaces.Discrete(3) if discrete else gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    n = 32
+    action = torch.randint(0, 3, (n,)) if discrete else torch.rand(n, 2) * 2 - 1
+    batch = _offline_batch(n, 4, action, torch.arange(n) < n // 2)
+
+    def actor_grad(normalise: bool, q_scale: float) -> torch.Tensor:
+        torch.manual_seed(0)
+        agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
+                                                     drop_per_critic=1, batch_size=n, bc_weight=1.0, init_alpha=1e-12,
+                                                     bc_normalise_q=normalise))
+        agent.use_generator(0)
+        frozen = agent.loss._critic_frozen
+        agent.loss._critic_frozen = lambda *args: q_scale * frozen(*args)
+        agent.loss.actor.zero_grad()
+        agent.loss.actor_loss(batch)["loss_actor"].backward()
+        return torch.cat([p.grad.reshape(-1) for p in agent.loss.actor.parameters() if p.grad is not None])
+
+    assert torch.allclose(actor_grad(True, 1.0), actor_grad(True, 100.0), rtol=1e-4, atol=1e-7)
+    assert not torch.allclose(actor_grad(False, 1.0), actor_grad(False, 100.0), rtol=1e-2, atol=1e-6)
+
+
+def test_cpu_td3bc_preset_normalises_only_the_sr_actor():
+    from swrl_rlpd.learners.presets import PRESETS
+
+    policies = PRESETS["cpu-td3bc"]["policies"]
+    assert policies["sr"]["bc_normalise_q"] and policies["sr"]["bc_weight"] > 0
+    assert not policies["sk"].get("bc_normalise_q", False) and policies["sk"]["bc_weight"] == 10.0
+    assert PRESETS["cpu-td3bc"]["sr_alive"] == "progress"

@@ -10,6 +10,8 @@
   the S_K actor's offline rows.
 - `cpu-bc-progress`: both policies cloned toward the demonstrations (S_K weight 10, S_R weight 1)
   and R_SR paid only while the object moves (a task variant, `sr_alive="progress"`).
+- `cpu-td3bc`: `cpu-bc-progress` with the S_R actor's behaviour cloning weighed as TD3+BC weighs
+  it, against a unit-scale Q (`bc_normalise_q`).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config).
@@ -68,6 +70,18 @@ PRESETS["cpu-bc-progress"] = {
     "policies": {**PRESETS["cpu"]["policies"], "sk": dict(bc_weight=10.0),
                  "sr": {**PRESETS["cpu"]["policies"]["sr"], "bc_weight": 1.0}},
     "sr_alive": "progress",
+}
+# The named variant that holds the S_R policy near the demonstrations' pose unless its critic finds
+# a gain (issue: the force policy): `cpu-bc-progress`'s S_R behaviour cloning at weight 1 was
+# measured against an R_SR critic whose Q is ~100 (gamma 0.99, R_SR <= 1 per step), so it barely
+# counted, and the 100k-step S_R policy drove the arm into joint limits in 71 of 120 handwheel cases
+# (results/table1_cpu_bc_progress_100k_valves/). TD3+BC divides the actor's Q term by mean |Q|;
+# with the squared error summed over the 3 S_R axes, weight 1 is about 7x TD3+BC's alpha = 2.5.
+# The S_K policy keeps `cpu-bc-progress`'s settings, whose S_K half beat Manual on the handwheel.
+PRESETS["cpu-td3bc"] = {
+    **PRESETS["cpu-bc-progress"],
+    "policies": {**PRESETS["cpu-bc-progress"]["policies"],
+                 "sr": {**PRESETS["cpu-bc-progress"]["policies"]["sr"], "bc_weight": 1.0, "bc_normalise_q": True}},
 }
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")

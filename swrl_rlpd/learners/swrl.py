@@ -109,7 +109,7 @@ class SwRLConfig:
     )
     preset: str = dataclasses.field(
         default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
-                                         "'cpu-bc-progress' or 'paper' (the paper's sizes and cadence, for a GPU)"}
+                                         "'cpu-bc-progress', 'cpu-td3bc' or 'paper' (the paper's sizes and cadence, for a GPU)"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}

@@ -13,6 +13,9 @@ Two named options beside the plain algorithm (both off by default):
   (discrete) or the squared error of the deterministic action against the demonstrated one
   (continuous), as TD3+BC regularises toward the data. Q alone carries demonstrations to the actor
   only through value differences, which for SwRL's force choices are small against critic noise.
+  With `bc_normalise_q` the RL part of the actor loss is divided by the batch's mean |Q| (no
+  gradient), as TD3+BC scales its Q term (lambda = alpha / mean|Q|), so `bc_weight` weighs BC
+  against a unit-scale Q whatever the reward scale (R_SR's Q is ~100, R_SK's ~1-10).
 - `obs_norm`: the networks standardise each input feature with statistics fitted once
   (`fit_obs_norm`, from the offline data or the first online steps) and saved with the weights.
 
@@ -77,6 +80,11 @@ class TQCConfig:
         default=0.0,
         metadata={"help": "weight of a behaviour-cloning term in the actor loss on the batch's offline rows "
                   "(0: the plain RLPD/TQC actor)"},
+    )
+    bc_normalise_q: bool = dataclasses.field(
+        default=False,
+        metadata={"help": "with bc_weight: divide the actor's RL loss by mean |Q| (TD3+BC), so bc_weight is "
+                  "relative to a unit-scale Q"},
     )
     obs_norm: bool = dataclasses.field(
         default=False, metadata={"help": "standardise the inputs with per-feature statistics (fit_obs_norm)"}
@@ -169,6 +177,13 @@ class _TQCBase(nn.Module):
     def update_target(self) -> None:
         _polyak(self.target_critic, self.critic, self.config.tau)
 
+    def _rl_scale(self, q: torch.Tensor, offline: Optional[torch.Tensor]) -> torch.Tensor | float:
+        """The divisor of the actor's RL loss: mean |Q| (no gradient) under bc_normalise_q while
+        the BC term applies, else 1."""
+        if offline is None or not self.config.bc_normalise_q:
+            return 1.0
+        return q.detach().abs().mean().clamp_min(1e-6)
+
     def _offline_rows(self, td: TensorDict) -> Optional[torch.Tensor]:
         """The mask of the batch's offline rows when the BC term applies (and there are any)."""
         if self.config.bc_weight <= 0 or schema.TD_OFFLINE not in td.keys():
@@ -196,8 +211,8 @@ class TQCLoss(_TQCBase):
         obs = td[self.config.obs_key]
         action, log_prob = self.actor.sample(obs, self.generator)
         q = self._critic_frozen(obs, action).mean(dim=(0, -1))
-        loss = (self.alpha * log_prob - q).mean()
         offline = self._offline_rows(td)
+        loss = (self.alpha * log_prob - q).mean() / self._rl_scale(q, offline)
         if offline is not None:
             demo = td[self.config.action_key][offline]
             loss = loss + self.config.bc_weight * (self.actor.deterministic(obs[offline]) - demo).square().sum(-1).mean()
@@ -233,8 +248,8 @@ class DiscreteTQCLoss(_TQCBase):
         pi = log_pi.exp()
         q = self._critic_frozen(obs).mean(dim=(0, -1))  # [B, K]
         entropy = -(pi * log_pi).sum(-1)
-        loss = (pi * (self.alpha * log_pi - q)).sum(-1).mean()
         offline = self._offline_rows(td)
+        loss = (pi * (self.alpha * log_pi - q)).sum(-1).mean() / self._rl_scale(q, offline)
         if offline is not None:
             demo = td[self.config.action_key].reshape(-1)[offline].long()
             loss = loss - self.config.bc_weight * log_pi[offline].gather(-1, demo.unsqueeze(-1)).mean()
