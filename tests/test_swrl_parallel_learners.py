@@ -1,31 +1,36 @@
-"""The S_K and S_R policies learn in parallel threads from the same env steps, with exactly the
-weights of the sequential loop; a learner that fails stops the run with its last checkpoint intact,
-and the run then resumes."""
+"""The S_K and S_R policies learn in parallel (a process or a thread each) from the same env steps,
+with exactly the weights of the sequential loop; a learner that fails or whose process dies stops
+the run with its last checkpoint intact, and the run then resumes."""
 
 from __future__ import annotations
 
+import os
+import signal
 from pathlib import Path
 
 import pytest
 import torch
 from tiny_agent import TINY
 
+from swrl_rlpd.learners.learner_process import LearnerDied
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 
 
-def _trainer(out: Path, parallel: bool, steps: int = 60, **run) -> SwRLTrainer:
+def _trainer(out: Path, parallel: bool, steps: int = 60, backend: str = "process", **run) -> SwRLTrainer:
     config = SwRLConfig(env=ENV, steps=steps, out=str(out), learning_starts=20, update_every=2, updates_per_round=2,
-                        quiet=True, seed=7, checkpoint_every=10_000, parallel_learners=parallel, **run)
+                        quiet=True, seed=7, checkpoint_every=10_000, parallel_learners=parallel,
+                        learner_backend=backend, **run)
     return SwRLTrainer("swrl", config, agent_config_for("cpu", **TINY))
 
 
-def test_parallel_learners_give_the_sequential_weights_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("backend", ["process", "thread"])
+def test_parallel_learners_give_the_sequential_weights_bit_for_bit(tmp_path, backend):
     trainers = {}
     for parallel in (False, True):
-        t = _trainer(tmp_path / f"p{parallel}", parallel)
+        t = _trainer(tmp_path / f"p{parallel}", parallel, backend=backend)
         t.train()
         trainers[parallel] = t
     seq, par = trainers[False], trainers[True]
@@ -33,15 +38,21 @@ def test_parallel_learners_give_the_sequential_weights_bit_for_bit(tmp_path):
     for name in ("sk", "sr"):
         a, b = seq.agents[name].state_dict(), par.agents[name].state_dict()
         assert all(torch.equal(a[k], b[k]) for k in a), name
+        # the optimizer moments and the update generator came back from the processes too
+        sa, sb = seq.agents[name].optimizer_state_dict(), par.agents[name].optimizer_state_dict()
+        assert torch.equal(sa["generator"], sb["generator"]), name
+        moments = lambda st: [t for v in st["critic"]["state"].values() for t in v.values()]  # noqa: E731
+        assert all(torch.equal(x, y) for x, y in zip(moments(sa), moments(sb), strict=True)), name
     assert not torch.equal(seq.agents["sk"].state_dict()["actor.net.0.weight"],
                            _trainer(tmp_path / "fresh", False).agents["sk"].state_dict()["actor.net.0.weight"])
 
 
-def test_a_failing_learner_stops_the_run_keeps_the_checkpoint_and_resumes(tmp_path):
+@pytest.mark.parametrize("backend", ["process", "thread"])
+def test_a_failing_learner_stops_the_run_keeps_the_checkpoint_and_resumes(tmp_path, backend):
     out = tmp_path / "run"
-    _trainer(out, True, steps=30).train()
+    _trainer(out, True, steps=30, backend=backend).train()
     saved = (out / "checkpoint" / "model.safetensors").read_bytes()
-    broken = _trainer(out, True, steps=60, resume=True)
+    broken = _trainer(out, True, steps=60, backend=backend, resume=True)
 
     def fail(batch):
         raise RuntimeError("learner sr died")
@@ -50,4 +61,26 @@ def test_a_failing_learner_stops_the_run_keeps_the_checkpoint_and_resumes(tmp_pa
     with pytest.raises(RuntimeError, match="learner sr died"):
         broken.train()
     assert (out / "checkpoint" / "model.safetensors").read_bytes() == saved
-    assert _trainer(out, True, steps=60, resume=True).train()["env_steps"] == 60
+    assert _trainer(out, True, steps=60, backend=backend, resume=True).train()["env_steps"] == 60
+
+
+def test_a_killed_learner_process_is_reported_keeps_the_checkpoint_and_resumes(tmp_path):
+    out = tmp_path / "run"
+    _trainer(out, True, steps=30).train()
+    saved = (out / "checkpoint" / "model.safetensors").read_bytes()
+    broken = _trainer(out, True, steps=60, resume=True)
+    update = broken.agents["sk"].update
+    calls = []
+
+    def killed_on_the_third_update(batch):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGKILL)  # inside the learner process (forked with this method)
+        return update(batch)
+
+    broken.agents["sk"].update = killed_on_the_third_update
+    with pytest.raises(LearnerDied, match="learner process of policy sk died .*exit code -9.*--resume"):
+        broken.train()
+    assert (out / "checkpoint" / "model.safetensors").read_bytes() == saved
+    resumed = _trainer(out, True, steps=60, resume=True)
+    assert resumed.train()["env_steps"] == 60 and resumed.updates["sk"] == resumed.updates["sr"] > 0

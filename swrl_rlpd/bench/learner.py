@@ -6,11 +6,19 @@ one update = critic + actor + temperature steps and the polyak update, the batch
 library's own replay buffer. Rounds alternate between the learners (the machine is shared, so each
 figure is the best round). `lstm_updates_per_s` is ours with the LSTM(256) window features.
 sb3-contrib comes with the `bench` extra; without it only our figures are reported.
+
+The FLOP bound: `flops_per_update` is counted by torch's FlopCounterMode over one of our updates
+(every matmul, forward and backward); `matmul_gflops` is this core's best rate on the update's
+dominant product (the 5-member [256 x 256] x [256 x 256] batched matmul of the critics), measured in
+the same rounds; `flop_bound_updates_per_s` is their ratio, the updates/s a learner doing nothing
+but those FLOPs at that rate would reach, and `flop_bound_fraction` how much of it ours reaches.
 """
 
 from __future__ import annotations
 
 import time
+
+from torch.utils.flop_counter import FlopCounterMode
 
 import gymnasium as gym
 import numpy as np
@@ -57,7 +65,27 @@ def _ours(features: str):
         for _ in range(n):
             agent.update(replay.sample(BATCH))
 
-    return step
+    def flops() -> int:
+        counter = FlopCounterMode(display=False)
+        with counter:
+            agent.update(replay.sample(BATCH))
+        return int(counter.get_total_flops())
+
+    return step, flops
+
+
+def _matmul():
+    """The critics' hidden-layer product at batch 256: (5 x 256 x 256) @ (5 x 256 x 256) + bias."""
+    gen = torch.Generator().manual_seed(0)
+    x, w, b = (torch.rand(N_CRITICS, *shape, generator=gen) for shape in ((BATCH, 256), (256, 256), (1, 256)))
+    out = torch.empty(N_CRITICS, BATCH, 256)
+    flops_each = 2 * N_CRITICS * BATCH * 256 * 256
+
+    def step(n: int) -> None:
+        for _ in range(50 * n):
+            torch.baddbmm(b, x, w, out=out)
+
+    return step, 50 * flops_each
 
 
 def _sb3():
@@ -115,7 +143,9 @@ def run(quick: bool = False) -> dict:
 
 def _measure(quick: bool) -> dict:
     n, rounds = (10, 2) if quick else (40, 3)
-    learners = {"updates_per_s": _ours("mlp"), "lstm_updates_per_s": _ours("lstm")}
+    (ours, count_flops), (lstm, _) = _ours("mlp"), _ours("lstm")
+    matmul, matmul_flops_per_unit = _matmul()
+    learners = {"updates_per_s": ours, "lstm_updates_per_s": lstm, "matmul_units_per_s": matmul}
     sb3 = _sb3()
     if sb3 is not None:
         learners["sb3_updates_per_s"] = sb3
@@ -126,7 +156,12 @@ def _measure(quick: bool) -> dict:
         for key, step in learners.items():
             best[key] = max(best[key], _rate(step, n))
     result: dict = {"batch": BATCH, "critics": f"{N_CRITICS}x{N_QUANTILES} [256, 256]", "torch_threads": torch.get_num_threads()}
+    flops = count_flops()
+    gflops = best.pop("matmul_units_per_s") * matmul_flops_per_unit / 1e9
     result.update(best)
+    bound = gflops * 1e9 / flops
+    result.update(flops_per_update=flops, matmul_gflops=gflops, flop_bound_updates_per_s=bound,
+                  flop_bound_fraction=best["updates_per_s"] / bound)
     if sb3 is None:
         result["sb3"] = "sb3-contrib not installed (pip install 'swrl-rlpd[bench]'): ours only"
     else:

@@ -1,10 +1,12 @@
 """`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
-handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured twice side by
-side, with the two policies' updates in parallel threads (the default) and one after the other.
+handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured three times side
+by side: the two policies' updates in a learner process each (the default), in a thread each, and
+one after the other.
 
-Keys (of the parallel run unless prefixed): `train_env_steps_per_s` (env steps per wall second of
-the training loop, updates included), `sequential_env_steps_per_s`, `parallel_speedup` (their
-ratio), `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
+Keys (of the learner-process run unless prefixed): `train_env_steps_per_s` (env steps per wall
+second of the training loop, updates included), `sequential_env_steps_per_s`,
+`thread_env_steps_per_s`, `parallel_speedup` (processes over sequential), `thread_speedup`
+(threads over sequential), `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
 updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient
 update of each policy, batch sampling included; wall time, so parallel updates count once),
 `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
@@ -16,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 
-def _measure(steps: int, parallel: bool) -> tuple[dict, object]:
+def _measure(steps: int, parallel: bool, backend: str = "process") -> tuple[dict, object]:
     from swrl_rlpd.learners.presets import agent_config_for
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
@@ -24,6 +26,7 @@ def _measure(steps: int, parallel: bool) -> tuple[dict, object]:
         config = SwRLConfig(
             steps=steps, out=str(Path(tmp) / "run"),  # the valve default: the shipped Manual data, 1:1
             learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True, parallel_learners=parallel,
+            learner_backend=backend,
         )
         trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))
         return trainer.train(), trainer
@@ -32,6 +35,7 @@ def _measure(steps: int, parallel: bool) -> tuple[dict, object]:
 def run(quick: bool = False) -> dict:
     steps = 1_000 if quick else 3_000
     sequential, _ = _measure(steps, parallel=False)
+    threads, _ = _measure(steps, parallel=True, backend="thread")
     summary, trainer = _measure(steps, parallel=True)
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
     return {
@@ -41,7 +45,9 @@ def run(quick: bool = False) -> dict:
         "updates_per_round": trainer.updates_per_round,
         "train_env_steps_per_s": summary["env_steps_per_s"],
         "sequential_env_steps_per_s": sequential["env_steps_per_s"],
+        "thread_env_steps_per_s": threads["env_steps_per_s"],
         "parallel_speedup": summary["env_steps_per_s"] / sequential["env_steps_per_s"],
+        "thread_speedup": threads["env_steps_per_s"] / sequential["env_steps_per_s"],
         "sim_fraction": summary["sim_fraction"],
         "learn_fraction": summary["learn_s"] / busy,
         "act_fraction": summary["act_s"] / busy,

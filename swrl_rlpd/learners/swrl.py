@@ -7,7 +7,9 @@ off-policy loop shares in offpolicy.py:
   (continuous TQC over the S_R accelerations, reward R_SR). Each has its own actor, critics,
   online buffer and offline buffer; they read the same observation and one env step feeds both;
   every `update_every` steps each gets `updates_per_round` updates, the two policies in parallel
-  threads (`parallel_learners`, default; the same weights as one after the other).
+  (`parallel_learners`, default): in a learner process each (`learner_backend="process"`, the
+  default on CPU, learner_process.py) or a thread each; either way the same weights as one after
+  the other.
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
   [force, redundant] with reward R_SK + R_SR (the force bins: swrl_policy.py).
 - `swrl-sr`: the S_R policy alone, the force from the Manual rule (policies/manual.py).
@@ -67,6 +69,7 @@ from swrl_rlpd.learners.checkpoint import (
     replay_rows,
     save_checkpoint,
 )
+from swrl_rlpd.learners.learner_process import LearnerDied, LearnerProcess
 from swrl_rlpd.learners.offpolicy import (
     RESUMABLE_RUN_FIELDS,
     check_run_folder,
@@ -92,6 +95,7 @@ from swrl_rlpd.learners.swrl_policy import (
 from swrl_rlpd.learners.tqc import TQCConfig
 
 TRAINERS = tuple(POLICIES)
+LEARNER_BACKENDS = ("process", "thread")
 
 @dataclasses.dataclass
 class SwRLConfig:
@@ -152,15 +156,20 @@ class SwRLConfig:
     )
     parallel_learners: bool = dataclasses.field(
         default=True,
-        metadata={"help": "update the policies at the same time, one thread (core) each; the same results as "
+        metadata={"help": "update the policies at the same time, one core each; the same results as "
                   "one after the other (--no-parallel-learners)"},
+    )
+    learner_backend: str = dataclasses.field(
+        default="process",
+        metadata={"help": "parallel learners in 'process'es (one per policy; CPU only, falls back to threads on "
+                  "a GPU) or 'thread's (the GIL serialises their Python halves)"},
     )
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
 
 # fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = tuple(f"run.{k}" for k in RESUMABLE_RUN_FIELDS + ("torch_threads", "parallel_learners"))
+RESUMABLE = tuple(f"run.{k}" for k in RESUMABLE_RUN_FIELDS + ("torch_threads", "parallel_learners", "learner_backend"))
 LOG_FIELDS = (
     "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
     "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
@@ -193,6 +202,8 @@ class SwRLTrainer:
         self.updates_per_round = run.updates_per_round or preset["updates_per_round"]
         if self.update_every < 1 or self.updates_per_round < 1:
             raise ValueError("update_every and updates_per_round must be >= 1")
+        if run.learner_backend not in LEARNER_BACKENDS:
+            raise ValueError(f"--learner-backend must be one of {', '.join(LEARNER_BACKENDS)}, got {run.learner_backend!r}")
         for name in ("steps", "buffer_size", "checkpoint_every", "torch_threads"):
             if getattr(run, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
@@ -214,7 +225,7 @@ class SwRLTrainer:
         for i, n in enumerate(self.names):  # each update's noise from its own stream: thread-order free
             self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
-        self._learners = None  # the thread pool of parallel_learners, made in train()
+        self._learners = None  # parallel_learners: a thread pool, or a LearnerProcess per policy; made in train()
         self.n_force = int(self.env.action_space["force"].n)
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
@@ -329,7 +340,11 @@ class SwRLTrainer:
                 metrics = self.agents[name].update(batch)
             return metrics
 
-        if self._learners is not None:
+        if isinstance(self._learners, dict):  # learner processes
+            for n in self.names:
+                self._learners[n].submit(batches[n])
+            results = {n: self._learners[n].result() for n in self.names}  # a death or an exception surfaces here
+        elif self._learners is not None:
             futures = {n: self._learners.submit(learn, n) for n in self.names}
             results = {n: f.result() for n, f in futures.items()}  # a learner's exception surfaces here
         else:
@@ -359,6 +374,9 @@ class SwRLTrainer:
         return {f"{n}.{k}": v for n, a in self.agents.items() for k, v in a.state_dict().items()}
 
     def save(self, wall_s: float) -> None:
+        if isinstance(self._learners, dict):
+            for learner in self._learners.values():
+                learner.pull_state()  # the optimizer and generator states live in the processes
         state = {
             "optimizers": {n: a.optimizer_state_dict() for n, a in self.agents.items()},
             "step": self.step,
@@ -399,8 +417,11 @@ class SwRLTrainer:
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
         if run.parallel_learners and len(self.names) > 1:
             threads = run.torch_threads
-            self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
-                                                initializer=lambda: torch.set_num_threads(threads))
+            if run.learner_backend == "process" and self.device.type == "cpu":
+                self._learners = {n: LearnerProcess(n, self.agents[n], threads) for n in self.names}
+            else:
+                self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
+                                                    initializer=lambda: torch.set_num_threads(threads))
 
         def save_at_exit() -> None:
             if self.step % run.checkpoint_every:  # not just written by the loop
@@ -411,9 +432,7 @@ class SwRLTrainer:
                 try:
                     self._loop(log, log_file, bar, wall)
                 finally:
-                    if self._learners is not None:
-                        self._learners.shutdown(wait=True)  # an update in flight finishes before the save
-                        self._learners = None
+                    self._stop_learners()
         finally:
             bar.close()
             log_file.close()
@@ -421,6 +440,20 @@ class SwRLTrainer:
         summary = self.summary(wall())
         (out / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         return summary
+
+    def _stop_learners(self) -> None:
+        """An update in flight finishes before the save; learner processes hand their state over
+        first (when they still can: after a death the run stops without saving)."""
+        learners, self._learners = self._learners, None
+        if isinstance(learners, dict):
+            for learner in learners.values():
+                try:
+                    learner.pull_state()
+                except (LearnerDied, RuntimeError):
+                    pass
+                learner.close()
+        elif learners is not None:
+            learners.shutdown(wait=True)
 
     def _loop(self, log, log_file, bar, wall) -> None:
         """Env steps until `run.steps`: act, step, store, update every `update_every` steps, log

@@ -1,0 +1,126 @@
+"""A policy's gradient updates in a process of its own, so that SwRL's two policies learn on two
+cores at once: in threads, Python's GIL serialises the Python half of each update (measured: 1.40x
+over one after the other, against ~1.9x for two free cores).
+
+The agent's parameters and buffers go to shared memory and the process is forked from the trainer,
+so it starts with the trainer's agent exactly as it is (weights, optimizer state, the update
+generator's state) and its in-place updates are the trainer's weights. The trainer draws every
+batch, in the order the sequential loop draws them, and sends it down a pipe; it waits for the
+round to end before it acts again, so nothing reads weights that are being written. The optimizer
+and generator states live in the process and come back for a checkpoint (`pull_state`). The weights
+are therefore those of the sequential loop, bit for bit.
+
+A process that dies (killed, out of memory) is reported as `LearnerDied`; the trainer then stops
+without writing a checkpoint, so the last good one stays and `--resume` continues from it. The
+process ignores SIGINT and SIGTERM: the trainer owns the interrupt, finishes the round in flight,
+collects the state and stops its learners, so a signal never leaves half-updated weights behind.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import pickle
+import signal
+import traceback
+
+import torch
+
+from swrl_rlpd.learners.tqc import TQCAgent
+
+_POLL_S = 0.5  # how often a waiting trainer checks that its learner is still alive
+
+
+class LearnerDied(RuntimeError):
+    pass
+
+
+def _serve(conn, agent: TQCAgent, threads: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    torch.set_num_threads(threads)
+    while True:
+        try:
+            command, payload = pickle.loads(conn.recv_bytes())
+        except EOFError:
+            return  # the trainer is gone
+        try:
+            if command == "update":
+                for batch in payload:
+                    metrics = agent.update(batch)
+                reply = ("ok", metrics)
+            elif command == "state":
+                reply = ("ok", agent.optimizer_state_dict())
+            else:
+                conn.send_bytes(pickle.dumps(("ok", None)))
+                return
+        except Exception as err:  # reported to the trainer, which stops the run
+            reply = ("error", f"{type(err).__name__}: {err}\n{traceback.format_exc()}")
+        conn.send_bytes(pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+class LearnerProcess:
+    """One policy's learner: `submit(batches)`, then `result()` -> the last update's metrics."""
+
+    def __init__(self, name: str, agent: TQCAgent, threads: int):
+        if agent.device.type != "cpu":
+            raise ValueError("learner processes share CPU memory; on a GPU use the thread learners")
+        self.name, self.agent = name, agent
+        agent.loss.share_memory()
+        ctx = mp.get_context("fork")  # the child must start from this process's agent, not a rebuilt one
+        self._conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_serve, args=(child, agent, threads), name=f"learner-{name}", daemon=True)
+        self.process.start()
+        child.close()
+        self._pending = 0
+
+    def _send(self, command: str, payload=None) -> None:
+        self._conn.send_bytes(pickle.dumps((command, payload), protocol=pickle.HIGHEST_PROTOCOL))
+        self._pending += 1
+
+    def _receive(self):
+        while not self._conn.poll(_POLL_S):
+            if not self.process.is_alive():
+                raise LearnerDied(self._died())
+        try:
+            status, value = pickle.loads(self._conn.recv_bytes())
+        except (EOFError, ConnectionResetError):
+            self.process.join(1.0)
+            raise LearnerDied(self._died()) from None
+        self._pending -= 1
+        if status == "error":
+            raise RuntimeError(f"learner {self.name} failed: {value}")
+        return value
+
+    def _died(self) -> str:
+        return (f"the learner process of policy {self.name} died (exit code {self.process.exitcode}); the run "
+                "stopped without a checkpoint, so the last one is intact: continue with --resume")
+
+    def submit(self, batches) -> None:
+        self._send("update", batches)
+
+    def result(self) -> dict[str, float]:
+        return self._receive()
+
+    def pull_state(self) -> None:
+        """Bring the process's optimizer and generator state into the trainer's agent (its weights
+        are shared already), after any round still in flight."""
+        while self._pending:
+            self._receive()
+        self._send("state")
+        self.agent.load_optimizer_state_dict(self._receive())
+
+    def close(self) -> None:
+        """Stop the process after the round in flight; kill it if it does not answer."""
+        try:
+            if self.process.is_alive():
+                while self._pending:
+                    self._receive()
+                self._send("stop")
+                self._receive()
+                self.process.join(5.0)
+        except (LearnerDied, RuntimeError, OSError):
+            pass
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join()
+        self._conn.close()
