@@ -40,6 +40,7 @@ import argparse
 import dataclasses
 import json
 import math
+import multiprocessing as mp
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -161,8 +162,8 @@ class SwRLConfig:
     )
     learner_backend: str = dataclasses.field(
         default="process",
-        metadata={"help": "parallel learners in 'process'es (one per policy; CPU only, falls back to threads on "
-                  "a GPU) or 'thread's (the GIL serialises their Python halves)"},
+        metadata={"help": "parallel learners in 'process'es (one per policy; threads instead on a GPU or inside a "
+                  "multiprocessing pool's worker) or 'thread's (the GIL serialises their Python halves)"},
     )
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
@@ -417,7 +418,8 @@ class SwRLTrainer:
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
         if run.parallel_learners and len(self.names) > 1:
             threads = run.torch_threads
-            if run.learner_backend == "process" and self.device.type == "cpu":
+            # a daemonic process (a multiprocessing pool's worker) may not fork children: threads there
+            if run.learner_backend == "process" and self.device.type == "cpu" and not mp.current_process().daemon:
                 self._learners = {n: LearnerProcess(n, self.agents[n], threads) for n in self.names}
             else:
                 self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
