@@ -7,7 +7,8 @@ import inspect
 
 import lerobot.datasets.lerobot_dataset as lerobot_dataset
 import numpy as np
-from lerobot.datasets.utils import DEFAULT_FEATURES, load_info, load_tasks
+import pytest
+from lerobot.datasets.utils import DEFAULT_FEATURES, load_info
 
 from swrl_rlpd.datasets import lerobot_io
 from swrl_rlpd.datasets.shipped import shipped_dataset
@@ -47,8 +48,9 @@ def test_writing_without_image_embedding_stores_the_same_frames(tmp_path):
         np.testing.assert_array_equal(written[True][name], written[False][name], err_msg=name)
 
 
-def test_our_readers_agree_with_lerobots():
+def test_the_readers_are_lerobots_with_a_clear_error(tmp_path):
     source = shipped_dataset("door")
-    ours, theirs = lerobot_io.read_info(source), load_info(source)
-    assert ours["total_episodes"] == theirs["total_episodes"] and set(ours["features"]) == set(theirs["features"])
-    assert lerobot_io.read_tasks(source) == list(load_tasks(source).sort_values("task_index").index)
+    assert lerobot_io.read_info(source) == load_info(source)
+    assert lerobot_io.read_tasks(source) == [lerobot_io.task_for("door")]
+    with pytest.raises(FileNotFoundError, match="not a LeRobot dataset"):
+        lerobot_io.read_info(tmp_path)

@@ -162,10 +162,12 @@ def write_collection_meta(root: str | Path, meta: dict) -> None:
 
 
 def read_info(root: str | Path) -> dict:
-    path = Path(root) / "meta" / "info.json"
-    if not path.is_file():
+    """lerobot's `load_info` (feature shapes as tuples), with a clear error where there is none."""
+    from lerobot.datasets.utils import load_info
+
+    if not (Path(root) / "meta" / "info.json").is_file():
         raise FileNotFoundError(f"{root} is not a LeRobot dataset (no meta/info.json)")
-    return json.loads(path.read_text())
+    return load_info(Path(root))
 
 
 def data_files(root: str | Path) -> list[Path]:
@@ -221,7 +223,7 @@ def iter_episodes(root: str | Path) -> Iterator[dict[str, np.ndarray]]:
 
 
 def read_tasks(root: str | Path) -> list[str]:
-    import pyarrow.parquet as pq
+    """The task strings in task-index order, from lerobot's `load_tasks` (indexed by the task)."""
+    from lerobot.datasets.utils import load_tasks
 
-    table = pq.read_table(Path(root) / "meta" / "tasks.parquet").to_pandas()
-    return list(table.sort_values("task_index").index)
+    return list(load_tasks(Path(root)).sort_values("task_index").index)
