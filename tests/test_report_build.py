@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from tiny_agent import TINY
@@ -58,3 +59,19 @@ def test_report_shows_the_planning_baseline_beside_the_papers_figures(tmp_path):
     assert "297.9 deg (+193.8%), 380.56 s" in row  # the paper's CBiRRT on the valve
     assert "cbirrt/results.json" in row
     assert "| handwheel | Manual |" in text  # the Manual evaluation of the same run is in the main details
+
+
+def test_a_stochastic_evaluation_is_its_own_row_and_never_replaces_the_deterministic_one(tmp_path):
+    shipped = Path(__file__).resolve().parents[1] / "results" / "table1_cpu_td3bc_100k_valves" / "handwheel" / "handwheel"
+    text = build_report([shipped / "manual", shipped / "swrl"], tmp_path / "report", snapshots=False).read_text()
+    summaries = {}
+    for folder in ("swrl", "swrl-stochastic"):
+        summaries[folder] = json.loads((shipped / "swrl" / "eval" / "handwheel" / folder / "results.json").read_text())["summary"]
+    deterministic, stochastic = summaries["swrl"], summaries["swrl-stochastic"]
+    assert deterministic["articulated_mean"] != stochastic["articulated_mean"]
+    row = next(line for line in text.splitlines() if line.startswith("| handwheel valve |"))
+    assert f"**{deterministic['articulated_mean']:.1f} deg ({deterministic['rmp_mean']:+.1f}%)**" in row
+    details = [line for line in text.splitlines() if line.startswith("| handwheel | SwRL")]
+    assert any(line.startswith("| handwheel | SwRL, stochastic actions |") and f"{stochastic['rmp_mean']:+.1f}%" in line
+               for line in details)
+    assert any(line.startswith("| handwheel | SwRL |") and f"{deterministic['rmp_mean']:+.1f}%" in line for line in details)

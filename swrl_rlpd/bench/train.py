@@ -1,12 +1,12 @@
 """`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
 handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured three times side
-by side: the two policies' updates in a learner process each (the default), in a thread each, and
+by side: the two policies' updates in a thread each (the default), in a learner process each, and
 one after the other.
 
-Keys (of the learner-process run unless prefixed): `train_env_steps_per_s` (env steps per wall
-second of the training loop, updates included), `sequential_env_steps_per_s`,
-`thread_env_steps_per_s`, `parallel_speedup` (processes over sequential), `thread_speedup`
-(threads over sequential), `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
+Keys (of the thread run unless prefixed): `train_env_steps_per_s` (env steps per wall second of
+the training loop, updates included), `sequential_env_steps_per_s`, `process_env_steps_per_s`,
+`parallel_speedup` (threads over sequential), `process_speedup` (learner processes over
+sequential), `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
 updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient
 update of each policy, batch sampling included; wall time, so parallel updates count once),
 `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 
-def _measure(steps: int, parallel: bool, backend: str = "process") -> tuple[dict, object]:
+def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict, object]:
     from swrl_rlpd.learners.presets import agent_config_for
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
@@ -35,7 +35,7 @@ def _measure(steps: int, parallel: bool, backend: str = "process") -> tuple[dict
 def run(quick: bool = False) -> dict:
     steps = 1_000 if quick else 3_000
     sequential, _ = _measure(steps, parallel=False)
-    threads, _ = _measure(steps, parallel=True, backend="thread")
+    processes, _ = _measure(steps, parallel=True, backend="process")
     summary, trainer = _measure(steps, parallel=True)
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
     return {
@@ -45,9 +45,9 @@ def run(quick: bool = False) -> dict:
         "updates_per_round": trainer.updates_per_round,
         "train_env_steps_per_s": summary["env_steps_per_s"],
         "sequential_env_steps_per_s": sequential["env_steps_per_s"],
-        "thread_env_steps_per_s": threads["env_steps_per_s"],
+        "process_env_steps_per_s": processes["env_steps_per_s"],
         "parallel_speedup": summary["env_steps_per_s"] / sequential["env_steps_per_s"],
-        "thread_speedup": threads["env_steps_per_s"] / sequential["env_steps_per_s"],
+        "process_speedup": processes["env_steps_per_s"] / sequential["env_steps_per_s"],
         "sim_fraction": summary["sim_fraction"],
         "learn_fraction": summary["learn_s"] / busy,
         "act_fraction": summary["act_s"] / busy,

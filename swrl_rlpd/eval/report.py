@@ -28,6 +28,7 @@ from swrl_rlpd.eval.paper_table import (
 from swrl_rlpd.methods import NAMES, TITLES
 
 TRAIN_CONFIG = "config.json"
+STOCHASTIC = "-stochastic"  # the key suffix (and folder suffix) of a sampled-action evaluation
 TRAIN_LOG = "train_log.csv"
 
 
@@ -48,13 +49,16 @@ class EvalEntry:
 
 
 def find_evaluations(runs: list[Path]) -> dict[tuple[str, str], EvalEntry]:
-    """(object, method) -> its evaluation (the Table I methods and the planning baseline); a later
-    run folder overrides an earlier one."""
+    """(object, method) -> its evaluation (the Table I methods and the planning baseline), with a
+    sampled-action evaluation under (object, "<method>-stochastic") so that it never stands in for
+    the deterministic one; a later run folder overrides an earlier one."""
     found: dict[tuple[str, str], EvalEntry] = {}
     for run in runs:
         for path in sorted(run.glob("eval/*/*/results.json")):
             results = json.loads(path.read_text())
-            found[(results["summary"]["object"], results["summary"]["method"])] = EvalEntry(path.parent, results)
+            s = results["summary"]
+            method = f"{s['method']}{STOCHASTIC}" if s.get("stochastic") else s["method"]
+            found[(s["object"], method)] = EvalEntry(path.parent, results)
     return found
 
 
@@ -97,16 +101,18 @@ def _details(evals: dict, out: Path) -> list[str]:
         "episode time [s] | terminations | checkpoint | results |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (obj, method), entry in sorted(evals.items()):
+    for (obj, key), entry in sorted(evals.items()):
+        method = key.removesuffix(STOCHASTIC)
         if method not in NAMES:
             continue  # the planning baseline has its own section
+        title = TITLES[method] + (", stochastic actions" if key != method else "")
         s = entry.summary
         prismatic = get_object(obj).prismatic
         terminations = ", ".join(f"{k or 'running'}: {v}" for k, v in sorted(s["terminations"].items()))
         checkpoint = entry.results["spec"].get("checkpoint") or "-"
         rel = Path(_relative(entry.folder, out))
         lines.append(
-            f"| {obj} | {TITLES[method]} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
+            f"| {obj} | {title} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
             f"+- {_fmt(s['articulated_std'], prismatic)} | {s['rmp_mean']:+.1f}% | "
             f"{s['manipulability_mean']:.4f} | {s['episode_time_mean_s']:.2f} | {terminations} | "
             f"`{checkpoint}` | [{rel}]({rel / 'results.json'}) |"
@@ -176,7 +182,8 @@ def _manipulability_figures(evals: dict, out: Path) -> list[str]:
     figures = []
     for obj in OBJECTS:
         traces = {
-            TITLES[m]: evals[(obj, m)].traces() for m in ("swrl", "manual") if (obj, m) in evals
+            TITLES[m]: evals[(obj, m)].traces() for m in ("swrl", "manual")
+            if (obj, m) in evals and (evals[(obj, m)].folder / "traces.json").exists()  # shipped results keep none
         }
         if not traces:
             continue

@@ -1,6 +1,8 @@
-"""A policy's gradient updates in a process of its own, so that SwRL's two policies learn on two
-cores at once: in threads, Python's GIL serialises the Python half of each update (measured: 1.40x
-over one after the other, against ~1.9x for two free cores).
+"""A policy's gradient updates in a process of its own (`learner_backend="process"`), so that
+SwRL's two policies learn on two cores at once without sharing Python's GIL, which serialises the
+Python half of each update in threads. Each round's batches cross a pipe (pickled, ~0.3 MB each),
+which on the project's 2-core machine costs more than the GIL does: the thread learners stay the
+default (figures: README, benchmarks).
 
 The agent's parameters and buffers go to shared memory and the process is forked from the trainer,
 so it starts with the trainer's agent exactly as it is (weights, optimizer state, the update

@@ -7,9 +7,9 @@ off-policy loop shares in offpolicy.py:
   (continuous TQC over the S_R accelerations, reward R_SR). Each has its own actor, critics,
   online buffer and offline buffer; they read the same observation and one env step feeds both;
   every `update_every` steps each gets `updates_per_round` updates, the two policies in parallel
-  (`parallel_learners`, default): in a learner process each (`learner_backend="process"`, the
-  default on CPU, learner_process.py) or a thread each; either way the same weights as one after
-  the other.
+  (`parallel_learners`, default): in a thread each (`learner_backend="thread"`, the default: it
+  measures faster here, README benchmarks) or a learner process each (learner_process.py); either
+  way the same weights as one after the other.
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
   [force, redundant] with reward R_SK + R_SR (the force bins: swrl_policy.py).
 - `swrl-sr`: the S_R policy alone, the force from the Manual rule (policies/manual.py).
@@ -161,7 +161,7 @@ class SwRLConfig:
                   "one after the other (--no-parallel-learners)"},
     )
     learner_backend: str = dataclasses.field(
-        default="process",
+        default="thread",
         metadata={"help": "parallel learners in 'process'es (one per policy; threads instead on a GPU or inside a "
                   "multiprocessing pool's worker) or 'thread's (the GIL serialises their Python halves)"},
     )
