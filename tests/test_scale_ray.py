@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -58,20 +59,36 @@ def _start_head(env: dict, log: Path) -> tuple[subprocess.Popen | None, str]:
     return proc, f"127.0.0.1:{head}"
 
 
+def _restore_environ(saved: dict[str, str | None]) -> None:
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
 @pytest.fixture(scope="module", autouse=True)
 def local_ray(tmp_path_factory):
     """A one-node Ray cluster with 2 CPUs, started as `ray start --head --block` (stopped by its pid)
     and joined through `--address`; yields the kill marker's path. On a busy machine the raylet can
     miss its fixed wait for the agents to report their ports and exit: the head is started again."""
     marker = tmp_path_factory.mktemp("kill") / "killed"
+    # Ray >= 2.61 starts a head only with an authentication token (older Ray ignores these
+    # variables): one token for the head, its workers and this driver, as on a real cluster
+    token = marker.with_name("auth_token")
+    token.write_text(secrets.token_hex(32))
+    auth = {"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN_PATH": str(token)}
     # the workers inherit the head's environment: the marker, and tests/ to import this module from
-    env = {**os.environ, "HF_HUB_OFFLINE": "1", KILL_MARKER: str(marker),
+    env = {**os.environ, **auth, "HF_HUB_OFFLINE": "1", KILL_MARKER: str(marker),
            "PYTHONPATH": os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH", "")) if p)}
+    saved = {k: os.environ.get(k) for k in auth}
+    os.environ.update(auth)
     for attempt in range(3):
         proc, address = _start_head(env, marker.with_name(f"head{attempt}.log"))
         if proc is not None:
             break
     else:
+        _restore_environ(saved)
         pytest.fail(f"the Ray head did not start in 3 tries; its output: {marker.parent}/head*.log")
     try:
         ray.init(address=address, configure_logging=False)
@@ -81,6 +98,7 @@ def local_ray(tmp_path_factory):
         ray.shutdown()
         proc.send_signal(signal.SIGTERM)  # --block: the head stops every process it started
         proc.wait(timeout=120)
+        _restore_environ(saved)
 
 
 RAY = BackendConfig(backend="ray")
