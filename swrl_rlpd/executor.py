@@ -25,7 +25,11 @@ import contextlib
 import dataclasses
 import functools
 import multiprocessing as mp
+import os
+import secrets
 import signal
+import tempfile
+from pathlib import Path
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
@@ -134,6 +138,8 @@ class RayExecutor:
         self.max_retries = max_retries
         self.started = not ray.is_initialized()
         if self.started:
+            if not address:
+                _token_for_a_local_instance()
             try:
                 ray.init(address=address or None, include_dashboard=False, configure_logging=False)
             except ConnectionError as err:
@@ -188,6 +194,19 @@ class RayExecutor:
 
 
 _DONE = object()
+
+
+def _token_for_a_local_instance() -> None:
+    """Ray >= 2.61 starts no instance, not even a local one, without an authentication token. A
+    local instance of our own gets a fresh token in a file only this user can read, unless the user
+    has a token or turned authentication off; older Ray ignores the variable."""
+    if os.environ.get("RAY_AUTH_MODE") == "disabled" or os.environ.get("RAY_AUTH_TOKEN") or \
+            os.environ.get("RAY_AUTH_TOKEN_PATH") or (Path.home() / ".ray" / "auth_token").exists():
+        return
+    fd, path = tempfile.mkstemp(prefix="swrl_rlpd_ray_token_")  # mode 0600
+    with os.fdopen(fd, "w") as f:
+        f.write(secrets.token_hex(32))
+    os.environ["RAY_AUTH_TOKEN_PATH"] = path  # the instance's raylet and workers inherit it
 
 
 @contextlib.contextmanager

@@ -1,0 +1,44 @@
+"""A local Ray instance of our own gets an authentication token (Ray >= 2.61 starts none without
+one), unless the user has a token or turned authentication off."""
+
+from __future__ import annotations
+
+import os
+import stat
+
+import pytest
+
+from swrl_rlpd.executor import _token_for_a_local_instance
+
+AUTH = ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN", "RAY_AUTH_TOKEN_PATH")
+
+
+@pytest.fixture
+def no_token(monkeypatch, tmp_path):
+    for key in AUTH:
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))  # no ~/.ray/auth_token
+    return monkeypatch
+
+
+def test_a_fresh_private_token_file_is_named_for_the_instance(no_token):
+    _token_for_a_local_instance()
+    path = os.environ["RAY_AUTH_TOKEN_PATH"]
+    try:
+        token = open(path).read()
+        assert len(token) == 64 and int(token, 16) >= 0
+        assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
+    finally:
+        os.remove(path)
+
+
+@pytest.mark.parametrize("setting", [("RAY_AUTH_MODE", "disabled"), ("RAY_AUTH_TOKEN", "abc"), ("home", "")])
+def test_the_users_own_token_or_choice_is_kept(no_token, tmp_path, setting):
+    key, value = setting
+    if key == "home":
+        (tmp_path / ".ray").mkdir()
+        (tmp_path / ".ray" / "auth_token").write_text("mine")
+    else:
+        no_token.setenv(key, value)
+    _token_for_a_local_instance()
+    assert "RAY_AUTH_TOKEN_PATH" not in os.environ
