@@ -296,12 +296,3 @@ def test_bc_normalise_q_makes_the_actor_gradient_independent_of_the_reward_scale
 
     assert torch.allclose(actor_grad(True, 1.0), actor_grad(True, 100.0), rtol=1e-4, atol=1e-7)
     assert not torch.allclose(actor_grad(False, 1.0), actor_grad(False, 100.0), rtol=1e-2, atol=1e-6)
-
-
-def test_cpu_td3bc_preset_normalises_only_the_sr_actor():
-    from swrl_rlpd.learners.presets import PRESETS
-
-    policies = PRESETS["cpu-td3bc"]["policies"]
-    assert policies["sr"]["bc_normalise_q"] and policies["sr"]["bc_weight"] > 0
-    assert not policies["sk"].get("bc_normalise_q", False) and policies["sk"]["bc_weight"] == 10.0
-    assert PRESETS["cpu-td3bc"]["sr_alive"] == "progress"

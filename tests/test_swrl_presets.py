@@ -76,3 +76,14 @@ def test_actor_init_std_starts_near_zero_with_that_spread():
     assert math.isclose(float(actions.std()), 0.2, rel_tol=0.15)
     with pytest.raises(ValueError, match="actor_init_std"):
         TQCAgent(obs_space, act_space, TQCConfig(actor_init_std=0.0))
+
+
+def test_cpu_td3bc_preset_normalises_only_the_sr_actor(tmp_path):
+    """The preset reaches the agents a trainer builds: the S_R actor's BC against a unit-scale Q,
+    the S_K actor's as in cpu-bc-progress, and R_SR gated by progress."""
+    run = SwRLConfig(steps=10, out=str(tmp_path / "run"), preset="cpu-td3bc", quiet=True)
+    trainer = SwRLTrainer("swrl", run, agent_config_for("cpu-td3bc", **TINY))
+    sk, sr = trainer.agents["sk"].config, trainer.agents["sr"].config
+    assert sr.bc_normalise_q and sr.bc_weight > 0
+    assert not sk.bc_normalise_q and sk.bc_weight == 10.0
+    assert trainer.env.unwrapped.config.sr_alive == "progress"

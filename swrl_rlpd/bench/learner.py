@@ -18,11 +18,10 @@ from __future__ import annotations
 
 import time
 
-from torch.utils.flop_counter import FlopCounterMode
-
 import gymnasium as gym
 import numpy as np
 import torch
+from torch.utils.flop_counter import FlopCounterMode
 from tensordict import TensorDict
 
 from swrl_rlpd.datasets import schema

@@ -52,12 +52,13 @@ def _serve(conn, agent: TQCAgent, threads: int) -> None:
                 reply = ("ok", metrics)
             elif command == "state":
                 reply = ("ok", agent.optimizer_state_dict())
-            else:
-                conn.send_bytes(pickle.dumps(("ok", None)))
-                return
+            else:  # "stop"
+                reply = ("ok", None)
         except Exception as err:  # reported to the trainer, which stops the run
             reply = ("error", f"{type(err).__name__}: {err}\n{traceback.format_exc()}")
         conn.send_bytes(pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL))
+        if command == "stop":
+            return
 
 
 class LearnerProcess:

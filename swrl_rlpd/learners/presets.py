@@ -76,7 +76,8 @@ PRESETS["cpu-bc-progress"] = {
 # measured against an R_SR critic whose Q is ~100 (gamma 0.99, R_SR <= 1 per step), so it barely
 # counted, and the 100k-step S_R policy drove the arm into joint limits in 71 of 120 handwheel cases
 # (results/table1_cpu_bc_progress_100k_valves/). TD3+BC divides the actor's Q term by mean |Q|;
-# with the squared error summed over the 3 S_R axes, weight 1 is about 7x TD3+BC's alpha = 2.5.
+# with the squared error summed over the 2-3 S_R axes, weight 1 is 5-7x as strong as TD3+BC's
+# alpha = 2.5 (whose error is a mean over the axes).
 # The S_K policy keeps `cpu-bc-progress`'s settings, whose S_K half beat Manual on the handwheel.
 PRESETS["cpu-td3bc"] = {
     **PRESETS["cpu-bc-progress"],
