@@ -80,6 +80,20 @@ def make_policy(spec: PolicySpec, env: gym.Env):
     return load_policy(spec.method, spec.checkpoint, env, deterministic=not spec.stochastic)
 
 
+def policy_env_kwargs(spec: PolicySpec, env_kwargs: dict) -> dict:
+    """`env_kwargs` with the `EnvConfig` fields the spec's checkpoint was trained with laid over its
+    config: a policy acts through the S_R interface (e.g. the offset clamp) it learned with."""
+    if spec.method not in RL_NAMES:
+        return env_kwargs
+    from swrl_rlpd.envs.articulated_env import EnvConfig
+    from swrl_rlpd.learners.swrl_policy import trained_env_settings
+
+    settings = trained_env_settings(spec.checkpoint, spec.method)
+    if not settings:
+        return env_kwargs
+    return {**env_kwargs, "config": dataclasses.replace(env_kwargs.get("config") or EnvConfig(), **settings)}
+
+
 def object_name(env: gym.Env) -> str:
     return str(env.unwrapped.object_name)
 
@@ -120,7 +134,7 @@ def _make_worker(spec: PolicySpec, env_kwargs: dict) -> tuple:
     import torch
 
     torch.set_num_threads(1)  # W workers on W cores; intra-op threads would oversubscribe them
-    env = gym.make(spec.env_id, **env_kwargs)
+    env = gym.make(spec.env_id, **policy_env_kwargs(spec, env_kwargs))
     return env, make_policy(spec, env), spec.stochastic
 
 
@@ -207,7 +221,7 @@ def evaluate_method(
     """Evaluate `spec` on `cases` (on `backend`), compute RMP against Manual on the same cases,
     write the folder."""
     env_kwargs = env_kwargs or {}
-    probe = gym.make(spec.env_id, **env_kwargs)
+    probe = gym.make(spec.env_id, **policy_env_kwargs(spec, env_kwargs))
     name = object_name(probe)
     make_policy(spec, probe)  # a bad checkpoint fails here, not in a pool initializer (which respawns)
     probe.close()
@@ -227,7 +241,7 @@ def evaluate_method(
 
 
 def _render_in_process(spec: PolicySpec, case: dict, seed: int, env_kwargs: dict) -> np.ndarray:
-    env = gym.make(spec.env_id, render_mode="rgb_array", **env_kwargs)
+    env = gym.make(spec.env_id, render_mode="rgb_array", **policy_env_kwargs(spec, env_kwargs))
     try:
         run_episode(env, make_policy(spec, env), case, seed)
         return np.asarray(env.render())

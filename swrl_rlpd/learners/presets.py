@@ -12,9 +12,14 @@
   and R_SR paid only while the object moves (a task variant, `sr_alive="progress"`).
 - `cpu-td3bc`: `cpu-bc-progress` with the S_R actor's behaviour cloning weighed as TD3+BC weighs
   it, against a unit-scale Q (`bc_normalise_q`).
+- `cpu-td3bc-tight`: `cpu-td3bc` with the S_R rotation offsets clamped at 0.1 rad instead of
+  0.6 (a task variant, `EnvConfig.max_rot_offset`), in training and in every evaluation of its
+  checkpoints.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
-per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config).
+per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
+`env_settings_for(run)` the `EnvConfig` fields a run trains with (the preset's `env`, then the
+flags), which its checkpoint records so that evaluation acts through the same S_R interface.
 """
 
 from __future__ import annotations
@@ -84,6 +89,14 @@ PRESETS["cpu-td3bc"] = {
     "policies": {**PRESETS["cpu-bc-progress"]["policies"],
                  "sr": {**PRESETS["cpu-bc-progress"]["policies"]["sr"], "bc_weight": 1.0, "bc_normalise_q": True}},
 }
+# The named task variant that keeps the S_R pose within 0.1 rad of the held grasp (issue: the force
+# policy; results/table1_cpu_td3bc_100k_valves/): `cpu-td3bc`'s S_R policy carried the offsets to
+# 0.3-0.6 rad, where the arm nears a joint limit and the force policy (cloned from Manual, which
+# cuts the force there) takes the large decrease and stalls the wheel. Clamping its checkpoints at
+# 0.1 rad at evaluation only raised SwRL from -20.0 % to -10.3 % (handwheel) and from -0.6 % to
+# +4.7 % (lever); this variant trains with the clamp, so that the force policy learns in the poses
+# the S_R policy can reach.
+PRESETS["cpu-td3bc-tight"] = {**PRESETS["cpu-td3bc"], "env": {"max_rot_offset": 0.1}}
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
 
@@ -109,6 +122,19 @@ def policy_overrides(run) -> dict[str, dict]:
 def sr_alive_for(run) -> str:
     """The run's R_SR alive mode: --sr-alive, else the preset's, else the paper's "always"."""
     return run.sr_alive or PRESETS[run.preset].get("sr_alive", "always")
+
+
+def env_settings_for(run) -> dict:
+    """The `EnvConfig` fields a run trains with: the preset's `env`, then the run's
+    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`); the rest stay the defaults."""
+    out = {"sr_alive": sr_alive_for(run), **PRESETS[run.preset].get("env", {})}
+    for field in ("max_rot_offset", "max_trans_offset"):
+        value = getattr(run, f"sr_{field}", None)
+        if value is not None:
+            if value < 0:
+                raise ValueError(f"--sr-{field.replace('_', '-')} must be >= 0, got {value}")
+            out[field] = float(value)
+    return out
 
 
 def agent_config_for(preset: str, **overrides) -> TQCConfig:

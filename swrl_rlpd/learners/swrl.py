@@ -83,7 +83,7 @@ from swrl_rlpd.learners.presets import (
     PRESETS,
     agent_config_for,
     policy_overrides,
-    sr_alive_for,
+    env_settings_for,
 )
 from swrl_rlpd.learners.swrl_policy import (
     POLICIES,
@@ -114,7 +114,7 @@ class SwRLConfig:
     )
     preset: str = dataclasses.field(
         default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
-                                         "'cpu-bc-progress', 'cpu-td3bc' or 'paper' (the paper's sizes and cadence, for a GPU)"}
+                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight' or 'paper' (the paper's sizes and cadence, for a GPU)"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
@@ -144,6 +144,14 @@ class SwRLConfig:
         default=None,
         metadata={"help": "when R_SR is paid: 'always' (the paper) or 'progress' (only while the object "
                   "moves; envs/rewards.py); the offline rows are relabelled to match (default from the preset)"},
+    )
+    sr_max_rot_offset: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "rad, clamp on the accumulated S_R rotation (EnvConfig.max_rot_offset; default "
+                                         "from the preset, else 0.6); its checkpoints are evaluated with it"}
+    )
+    sr_max_trans_offset: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "m, clamp on the accumulated S_R translation (EnvConfig.max_trans_offset; "
+                                         "default from the preset, else 0.1); its checkpoints are evaluated with it"}
     )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: int = 200_000
@@ -209,7 +217,8 @@ class SwRLTrainer:
             if getattr(run, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
         self.out = Path(run.out)
-        self.env_config = EnvConfig(time_limit=run.episode_time_limit, sr_alive=sr_alive_for(run))
+        self.env_settings = env_settings_for(run)
+        self.env_config = EnvConfig(time_limit=run.episode_time_limit, **self.env_settings)
         try:
             self.env = gym.make(run.env, config=self.env_config)
         except gym.error.Error as err:
@@ -364,6 +373,7 @@ class SwRLTrainer:
             "run": dataclasses.asdict(self.run),
             "agent": dataclasses.asdict(self.agent_config),
             "policy_overrides": self.policy_overrides,
+            "env": self.env_settings,  # evaluation acts through the same S_R interface
             "update_every": self.update_every,
             "updates_per_round": self.updates_per_round,
             "offline_ratio": self.ratios,

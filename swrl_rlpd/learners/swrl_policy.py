@@ -113,6 +113,22 @@ class SwRLPolicy:
         return {"force": int(force), "redundant": redundant}
 
 
+def _checkpoint_config(checkpoint: str | Path, method: str) -> tuple[Path, dict]:
+    """The `checkpoint/` folder (given it or its run folder) and its config."""
+    directory = Path(checkpoint)
+    if not (directory / "model.safetensors").exists() and (directory / "checkpoint").is_dir():
+        directory = directory / "checkpoint"
+    if not (directory / CONFIG).is_file():
+        raise FileNotFoundError(f"no SwRL checkpoint in {checkpoint} (train one with `swrl-rlpd train {method}`)")
+    return directory, json.loads((directory / CONFIG).read_text())
+
+
+def trained_env_settings(checkpoint: str | Path, method: str) -> dict:
+    """The `EnvConfig` fields the checkpoint's policies were trained with (presets.env_settings_for),
+    e.g. a tighter S_R clamp; empty for checkpoints made before they were recorded (the defaults)."""
+    return dict(_checkpoint_config(checkpoint, method)[1].get("env", {}))
+
+
 def load_policy(method: str, checkpoint: str | Path, env: gym.Env, deterministic: bool = True) -> SwRLPolicy:
     """An evaluation policy for `method` from a `checkpoint/` folder or its run folder (the actions'
     mode, or samples with `deterministic=False`).
@@ -120,12 +136,7 @@ def load_policy(method: str, checkpoint: str | Path, env: gym.Env, deterministic
     need = POLICIES
     if method not in need:
         raise ValueError(f"load_policy handles {', '.join(need)}, not {method!r}")
-    directory = Path(checkpoint)
-    if not (directory / "model.safetensors").exists() and (directory / "checkpoint").is_dir():
-        directory = directory / "checkpoint"
-    if not (directory / CONFIG).is_file():
-        raise FileNotFoundError(f"no SwRL checkpoint in {checkpoint} (train one with `swrl-rlpd train {method}`)")
-    config = json.loads((directory / CONFIG).read_text())
+    directory, config = _checkpoint_config(checkpoint, method)
     env_object = str(env.unwrapped.object_name)
     if config.get("object") not in (None, env_object):
         raise ValueError(
