@@ -21,7 +21,7 @@ $(PY):
 # also installed into the venv so that `make rebuild` can redo the C++ build quickly afterwards.
 $(STAMP): $(PY) pyproject.toml CMakeLists.txt
 	$(PY) -m pip install "scikit-build-core>=0.10" "pybind11>=2.12" "mujoco==4.0.1" cmake ninja
-	$(PY) -m pip install -e ".[test,planning]"
+	$(PY) -m pip install -e ".[test,planning,minari]"
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -1,4 +1,4 @@
-"""`swrl-rlpd dataset info|validate|repair|export-hdf5|import-hdf5|merge|publish`."""
+"""`swrl-rlpd dataset info|validate|repair|export-hdf5|import-hdf5|export-minari|import-minari|merge|publish`."""
 
 from __future__ import annotations
 
@@ -57,6 +57,29 @@ def _import(args) -> int:
     return 0
 
 
+def _minari_io():
+    try:
+        from swrl_rlpd.datasets import minari_io
+    except ModuleNotFoundError as err:
+        if err.name != "minari":
+            raise
+        raise ValueError(
+            'export-minari and import-minari need Minari: pip install -e ".[minari]" (make install does), or pip install "minari[hdf5]==0.5.4"'
+        ) from err
+    return minari_io
+
+
+def _export_minari(args) -> int:
+    n = _minari_io().export_minari(args.path, args.dataset_id, args.episodes, args.author, args.author_email, args.code_permalink)
+    print(f"wrote {n} episodes to the Minari dataset {args.dataset_id}")
+    return 0
+
+
+def _import_minari(args) -> int:
+    print(f"wrote {_minari_io().import_minari(args.dataset_id, args.path)} episodes to {args.path}")
+    return 0
+
+
 def _merge(args) -> int:
     from swrl_rlpd.datasets.merge import merge_datasets
 
@@ -106,6 +129,21 @@ def register(subparsers) -> None:
     p.add_argument("h5", help="input .h5 file")
     p.add_argument("path", help="new dataset folder")
     p.set_defaults(func=_import)
+
+    minari_root = "Minari's local datasets: MINARI_DATASETS_PATH, else ~/.minari/datasets"
+    p = sub.add_parser("export-minari", help=f"write the dataset as a Minari dataset (flat-action env) in {minari_root}")
+    p.add_argument("path")
+    p.add_argument("dataset_id", help="Minari id, e.g. swrl_rlpd/handwheel-manual-v0")
+    p.add_argument("--episodes", type=int, default=None, help="only the first N episodes (default: all)")
+    p.add_argument("--author", default=None)
+    p.add_argument("--author-email", default=None)
+    p.add_argument("--code-permalink", default=None, help="link to the versioned code that made the data")
+    p.set_defaults(func=_export_minari)
+
+    p = sub.add_parser("import-minari", help=f"a new dataset from a Minari dataset written by export-minari, in {minari_root}")
+    p.add_argument("dataset_id", help="Minari id")
+    p.add_argument("path", help="new dataset folder")
+    p.set_defaults(func=_import_minari)
 
     p = sub.add_parser("merge", help="merge datasets with the same features: merge A B [C ...] OUT")
     p.add_argument("sources", nargs="+", help="two or more dataset folders")
