@@ -13,7 +13,7 @@ from swrl_rlpd.eval.paper_table import OBJECT_TITLES, PAPER_TABLE_I
 from swrl_rlpd.eval.report import build_report
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
-from swrl_rlpd.methods import TITLES
+from swrl_rlpd.methods import TABLE_I_NAMES, TITLES
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 
@@ -33,7 +33,7 @@ def test_report_from_short_runs(tmp_path):
     _train_and_eval(tmp_path / "vanilla", "vanilla")
     out = tmp_path / "report"
     text = build_report([tmp_path / "swrl", tmp_path / "vanilla"], out).read_text()
-    for title in list(TITLES.values()) + list(OBJECT_TITLES.values()):
+    for title in [TITLES[m] for m in TABLE_I_NAMES] + list(OBJECT_TITLES.values()):
         assert f"| {title} |" in text or f" {title} |" in text, title
     # our SwRL number and the paper's, side by side in the handwheel row
     row = next(line for line in text.splitlines() if line.startswith("| handwheel valve |"))

@@ -3,12 +3,16 @@
 
 Evaluates one method on one case set and writes `RUN/eval/<object>/<method>/` (see evaluate.py).
 The checkpoint defaults to the run's own (`RUN/checkpoint` for the SwRL trainers, `RUN` for BC), so
-`--run` is both where the policy comes from and where its results go.
+`--run` is both where the policy comes from and where its results go. `--method cbirrt` plans
+instead (swrl_rlpd/planning/baseline.py, as `swrl-rlpd plan`), with the planning flags
+`--attempts`, `--time-limit`, `--target`, `--simplify-time`; `--workers` and `--backend` then run
+Manual's episodes, the attempts run one at a time.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -19,7 +23,9 @@ from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
 from swrl_rlpd.executor import BackendConfig
-from swrl_rlpd.methods import NAMES
+from swrl_rlpd.methods import BY_NAME, NAMES, PLANNED_NAMES
+from swrl_rlpd.planning import baseline_module
+from swrl_rlpd.planning.options import PlanOptions
 
 
 def parse_cases(spec: str, object_name: str, seed: int) -> list[dict]:
@@ -34,7 +40,7 @@ def parse_cases(spec: str, object_name: str, seed: int) -> list[dict]:
 
 
 def default_checkpoint(run: Path, method: str) -> str | None:
-    if method == "manual":
+    if BY_NAME[method].trained_by is None:  # a rule or a planner
         return None
     if method == "bc":
         return str(run)
@@ -52,6 +58,20 @@ def _run(args: argparse.Namespace) -> int:
     name = object_name(probe)
     probe.close()
     cases = parse_cases(args.cases, name, args.case_seed)
+    backend = dataclass_from_args(BackendConfig, args)
+    if args.method in PLANNED_NAMES:
+        if args.checkpoint or args.stochastic:
+            raise ValueError(f"--method {args.method} plans: it takes no --checkpoint and no --stochastic")
+        result = baseline_module().evaluate(run, args.env, cases, dataclass_from_args(PlanOptions, args),
+                                            seed=args.seed, workers=args.workers, backend=backend,
+                                            config={"cases": args.cases, "case_seed": args.case_seed})
+        print(json.dumps(result["summary"]))
+        print(f"results: {run / 'eval' / name / args.method}")
+        return 0
+    planning_flags = ["--" + f.name.replace("_", "-") for f in dataclasses.fields(PlanOptions)
+                      if getattr(args, f.name) is not None]
+    if planning_flags:
+        raise ValueError(f"{', '.join(planning_flags)}: planning options, for --method {' or '.join(PLANNED_NAMES)} only")
     checkpoint = args.checkpoint or default_checkpoint(run, args.method)
     if checkpoint and not Path(checkpoint).exists():
         raise FileNotFoundError(
@@ -59,7 +79,6 @@ def _run(args: argparse.Namespace) -> int:
             "or pass --checkpoint"
         )
     spec = PolicySpec(args.method, args.env, checkpoint, stochastic=args.stochastic)
-    backend = dataclass_from_args(BackendConfig, args)
     result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend)
     print(json.dumps(result["summary"]))
     print(f"results: {run / 'eval' / name / spec.label}")
@@ -74,10 +93,12 @@ def register(subparsers) -> None:
     parser.add_argument("--checkpoint", default=None, help="default: the run's own checkpoint")
     parser.add_argument("--cases", default="paper", help="'paper', N (cases drawn from the ranges) or a cases.json")
     parser.add_argument("--case-seed", type=int, default=0, help="seed of the case generator")
-    parser.add_argument("--seed", type=int, default=0, help="case i is reset with seed + i")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="case i is reset with seed + i (cbirrt: attempt k of case i plans with a seed drawn from (seed, i, k))")
     parser.add_argument("--workers", type=int, default=1, help="local worker processes (one env each)")
     add_dataclass_args(parser, BackendConfig)  # each case a Ray task with --backend ray
     parser.add_argument("--stochastic", action="store_true",
                         help="RL methods sample their actions (seeded per case) instead of the mode; "
                              "results go to <method>-stochastic/")
+    add_dataclass_args(parser, PlanOptions)  # --method cbirrt only
     parser.set_defaults(func=_run)

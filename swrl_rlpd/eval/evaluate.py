@@ -36,7 +36,7 @@ from swrl_rlpd.envs.cases import load_cases, make_case, save_cases
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
 from swrl_rlpd.executor import BackendConfig, open_executor
-from swrl_rlpd.methods import NAMES, RL_NAMES
+from swrl_rlpd.methods import NAMES, PLANNED_NAMES, RL_NAMES
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,9 @@ class PolicySpec:
     def __post_init__(self):
         if self.method not in NAMES:
             raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(NAMES)}")
+        if self.method in PLANNED_NAMES:
+            raise ValueError(f"{self.method!r} is a planner, not a policy: `swrl-rlpd eval --method {self.method}` "
+                             "runs it through swrl_rlpd/planning/baseline.py")
         if self.method != "manual" and not self.checkpoint:
             raise ValueError(f"method {self.method!r} needs a checkpoint (--checkpoint or a trained --run)")
         if self.stochastic and self.method not in RL_NAMES:
@@ -201,8 +204,10 @@ def _write(folder: Path, spec: PolicySpec, cases: list[dict], per_case: list[dic
             writer.writerow({"case": i, **row})
 
 
-def _manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict,
-                    backend: BackendConfig | None) -> list[dict]:
+def manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict,
+                   backend: BackendConfig | None) -> list[dict]:
+    """Manual's per-case metrics on `cases`: from RUN/eval/<object>/manual/ when it holds these cases,
+    else evaluated there now (the RMP's reference for every other method, the planner's too)."""
     folder = eval_dir(run, name, "manual")
     if (folder / "results.json").exists() and load_cases(folder / "cases.json", name) == cases:
         return read_results(folder)["per_case"]
@@ -230,7 +235,7 @@ def evaluate_method(
     if spec.method == "manual":
         manual = per_case
     else:
-        manual = _manual_results(Path(run), spec.env_id, name, cases, workers, seed, env_kwargs, backend)
+        manual = manual_results(Path(run), spec.env_id, name, cases, workers, seed, env_kwargs, backend)
     theta_manual = np.array([c["articulated"] for c in manual])
     for case_metrics, value in zip(per_case, metrics.rmp([c["articulated"] for c in per_case], theta_manual)):
         case_metrics["rmp"] = float(value)

@@ -7,7 +7,7 @@ valve's Manual entry either; `None` marks a missing RMP.
 
 from __future__ import annotations
 
-# The report's row order, as in the paper (the column order is swrl_rlpd.methods.NAMES).
+# The report's row order, as in the paper (the column order is swrl_rlpd.methods.TABLE_I_NAMES).
 OBJECTS = ("handwheel", "lever", "door", "drawer")
 OBJECT_TITLES = {
     "handwheel": "handwheel valve",
@@ -23,7 +23,6 @@ PAPER_PLANNING: dict[str, dict[str, float]] = {
     "handwheel": {"articulated": 297.9, "rmp": 193.8, "planning_time_s": 380.56},
     "door": {"articulated": 32.0, "rmp": -12.8, "planning_time_s": 0.42},
 }
-PLANNING_METHOD = "cbirrt"  # the folder `swrl-rlpd plan` writes its evaluation to
 
 # object -> method -> (average articulated joint position, RMP in %)
 PAPER_TABLE_I: dict[str, dict[str, tuple[float, float | None]]] = {

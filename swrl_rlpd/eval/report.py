@@ -23,9 +23,8 @@ from swrl_rlpd.eval.paper_table import (
     OBJECTS,
     PAPER_PLANNING,
     PAPER_TABLE_I,
-    PLANNING_METHOD,
 )
-from swrl_rlpd.methods import NAMES, TITLES
+from swrl_rlpd.methods import PLANNED_NAMES, TABLE_I_NAMES, TITLES
 
 TRAIN_CONFIG = "config.json"
 STOCHASTIC = "-stochastic"  # the key suffix (and folder suffix) of a sampled-action evaluation
@@ -88,10 +87,10 @@ def _cell(object_name: str, method: str, evals: dict) -> str:
 
 
 def _table_i(evals: dict) -> list[str]:
-    lines = ["| object | " + " | ".join(TITLES[m] for m in NAMES) + " |"]
-    lines.append("|---" * (len(NAMES) + 1) + "|")
+    lines = ["| object | " + " | ".join(TITLES[m] for m in TABLE_I_NAMES) + " |"]
+    lines.append("|---" * (len(TABLE_I_NAMES) + 1) + "|")
     for obj in OBJECTS:
-        lines.append(f"| {OBJECT_TITLES[obj]} | " + " | ".join(_cell(obj, m, evals) for m in NAMES) + " |")
+        lines.append(f"| {OBJECT_TITLES[obj]} | " + " | ".join(_cell(obj, m, evals) for m in TABLE_I_NAMES) + " |")
     return lines
 
 
@@ -103,7 +102,7 @@ def _details(evals: dict, out: Path) -> list[str]:
     ]
     for (obj, key), entry in sorted(evals.items()):
         method = key.removesuffix(STOCHASTIC)
-        if method not in NAMES:
+        if method not in TABLE_I_NAMES:
             continue  # the planning baseline has its own section
         title = TITLES[method] + (", stochastic actions" if key != method else "")
         s = entry.summary
@@ -121,8 +120,9 @@ def _details(evals: dict, out: Path) -> list[str]:
 
 
 def _planning(evals: dict, out: Path) -> list[str]:
-    """The CBiRRT rows (`swrl-rlpd plan`), beside the paper's figures, where a run folder has them."""
-    rows = [(obj, entry) for (obj, method), entry in sorted(evals.items()) if method == PLANNING_METHOD]
+    """The CBiRRT rows (`swrl-rlpd plan`, `eval --method cbirrt`), beside the paper's figures, where a
+    run folder has them."""
+    rows = [(obj, entry) for (obj, method), entry in sorted(evals.items()) if method in PLANNED_NAMES]
     if not rows:
         return []
     lines = [

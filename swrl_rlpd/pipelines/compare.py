@@ -2,7 +2,9 @@
 
 For every object it trains each learned method (SwRL, vanilla RL, SwRL-S_R, SwRL-S_K on the env;
 BC on the shipped Manual dataset), evaluates Manual once and every method on exactly the same cases,
-and writes one report over all of them. Layout under `--out OUT`:
+and writes one report over all of them. The planning baseline `cbirrt` joins when `--methods`
+names it: nothing to train, `--attempts` plans of `--time-limit` s per case through the same code as
+`swrl-rlpd plan` (swrl_rlpd/planning/baseline.py). Layout under `--out OUT`:
 
 - `OUT/<object>/<method>/`  one run folder per method: config, log, checkpoint and
   `eval/<object>/<method>/` (Manual's results are copied in first, so RMP is computed against the
@@ -13,8 +15,8 @@ and writes one report over all of them. Layout under `--out OUT`:
 Objects go one after the other (train, evaluate, rewrite the report), so the report fills in row by
 row. It can be stopped and run again with the same flags: a finished training run is kept, an unfinished
 one resumes from its last checkpoint, and an evaluation is redone only when its cases or its
-checkpoint changed. Training runs go `--jobs` at a time, each on one torch thread (or two: parallel
-learners), in fresh processes.
+checkpoint (for cbirrt: its planning options) changed. Training runs go `--jobs` at a time, each on
+one torch thread (or two: parallel learners), in fresh processes.
 
 With `--backend ray` every training run is a Ray task asking for the CPUs its threads use and, with
 a GPU preset (`paper`), one GPU; evaluation cases are Ray tasks too. A task decides on its node
@@ -39,7 +41,8 @@ from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_confi
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.registration import ENV_ID_OF
 from swrl_rlpd.executor import BackendConfig, open_executor
-from swrl_rlpd.methods import LEARNED_NAMES
+from swrl_rlpd.methods import BY_NAME, LEARNED_NAMES, PLANNED_NAMES
+from swrl_rlpd.planning.options import PlanOptions
 
 SUMMARY = "train_summary.json"
 CONFIG_FILE = "compare_config.json"
@@ -57,7 +60,9 @@ class CompareConfig:
         default=("handwheel", "lever", "door", "drawer"), metadata={"help": "objects (rows of Table I)"}
     )
     methods: tuple[str, ...] = dataclasses.field(
-        default=LEARNED_NAMES, metadata={"help": "learned methods (Manual is always evaluated)"}
+        default=LEARNED_NAMES,
+        metadata={"help": f"learned methods, and the planning baseline {', '.join(PLANNED_NAMES)} if named "
+                  "(Manual is always evaluated)"},
     )
     steps: int = dataclasses.field(default=20_000, metadata={"help": "env steps per RL training run"})
     preset: str = dataclasses.field(default="cpu", metadata={"help": "SwRL preset: 'cpu', 'cpu-bc', 'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight' or 'paper' (see train swrl)"})
@@ -73,6 +78,10 @@ class CompareConfig:
     )
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes (local backend)"})
     seed: int = 0
+    attempts: int = dataclasses.field(default=PlanOptions.attempts, metadata={"help": "cbirrt: planning attempts per case"})
+    time_limit: float = dataclasses.field(
+        default=PlanOptions.time_limit, metadata={"help": "cbirrt: seconds of planning per attempt"}
+    )
     bc_epochs: int = dataclasses.field(default=60, metadata={"help": "BC training epochs"})
     parallel_learners: Optional[bool] = dataclasses.field(
         default=None,
@@ -84,15 +93,21 @@ class CompareConfig:
         unknown = [o for o in self.objects if o not in ENV_ID_OF]
         if unknown:
             raise ValueError(f"unknown objects {unknown}; choose from {', '.join(ENV_ID_OF)}")
-        unknown = [m for m in self.methods if m not in LEARNED_NAMES]
+        unknown = [m for m in self.methods if m not in LEARNED_NAMES + PLANNED_NAMES]
         if unknown:
-            raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_NAMES)} (Manual always runs)")
+            raise ValueError(f"unknown methods {unknown}; choose from {', '.join(LEARNED_NAMES + PLANNED_NAMES)} "
+                             "(Manual always runs)")
+        PlanOptions(attempts=self.attempts, time_limit=self.time_limit)  # refuses a bad --attempts / --time-limit
         if self.cases != "paper" and not (self.cases.isdigit() and int(self.cases) > 0):
             raise ValueError(f"--cases {self.cases!r}: use 'paper' or a positive number of cases per object")
         if self.offline_ratio is not None and not 0.0 <= self.offline_ratio <= 1.0:
             raise ValueError(f"--offline-ratio must be in [0, 1], got {self.offline_ratio}")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
+
+    @property
+    def planning(self) -> PlanOptions:
+        return PlanOptions(attempts=self.attempts, time_limit=self.time_limit)
 
 
 def manual_dataset(object_name: str) -> Path:
@@ -114,6 +129,8 @@ def training_tasks(config: CompareConfig, object_name: str) -> list[tuple[str, s
     """(method, object, run folder) of every training run on `object_name` not finished yet."""
     tasks = []
     for method in config.methods:
+        if BY_NAME[method].trained_by is None:  # the planner
+            continue
         run = Path(config.out) / object_name / method
         done = (run / "checkpoint").is_dir() and (method == "bc" or _trained_steps(run) >= config.steps)
         if not done:
@@ -215,6 +232,10 @@ def evaluate_object(config: CompareConfig, object_name: str, backend: BackendCon
     runs = []
     for method in config.methods:
         run = Path(config.out) / object_name / method
+        if method in PLANNED_NAMES:
+            _plan_object(config, run, env_id, object_name, cases, manual, backend)
+            runs.append(run)
+            continue
         checkpoint = run / "checkpoint"
         folder = eval_dir(run, object_name, method)
         if not _up_to_date(folder, cases, object_name, checkpoint):
@@ -227,6 +248,23 @@ def evaluate_object(config: CompareConfig, object_name: str, backend: BackendCon
     # last: the report takes a later folder's evaluation over an earlier one's, so Manual's row
     # links to its own folder, not to a method's copy
     return runs + [manual_run]
+
+
+def _plan_object(config: CompareConfig, run: Path, env_id: str, object_name: str, cases: list[dict], manual: Path,
+                 backend: BackendConfig | None) -> None:
+    """The planning baseline on the object's cases, unless its folder has them with these options."""
+    from swrl_rlpd.eval.evaluate import eval_dir, read_results
+    from swrl_rlpd.planning import baseline_module
+
+    baseline = baseline_module()
+    folder = eval_dir(run, object_name, baseline.METHOD)
+    if _up_to_date(folder, cases, object_name, None):
+        done = read_results(folder)["config"]
+        if done.get("options") == dataclasses.asdict(config.planning) and done.get("seed") == config.seed:
+            return
+    shutil.copytree(manual, eval_dir(run, object_name, "manual"), dirs_exist_ok=True)
+    tqdm.write(f"[compare] planning {config.planning.attempts} attempts on each of {len(cases)} {object_name} cases")
+    baseline.evaluate(run, env_id, cases, config.planning, seed=config.seed, workers=config.workers, backend=backend)
 
 
 def _check_same_settings(config: CompareConfig, path: Path) -> None:

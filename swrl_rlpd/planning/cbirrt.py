@@ -11,6 +11,15 @@ a target; RRT-Connect grows its goal tree from IK samples of that region.
 
 The default target is "as far as the arm can turn it": an IK continuation from the start along the
 object joint (`reach_probe`) until the IK misses the pose, leaves the bounds or collides.
+
+Seeding: an attempt's seed drives the goal samples (numpy) and OMPL's samplers. OMPL draws every
+sampler's seed from one process-wide generator that takes a seed only before its first sampler
+exists (measured with ompl 2.0.1: a later `RNG.setSeed` logs "Random number generation already
+started" and `RNG.getSeed` keeps the first seed), so only the first attempt planned in a process is
+reproducible, and `PlanResult.reproducible` says which; baseline.py plans each attempt in a fresh
+process. A reproducible attempt returns the same path wherever it finishes within its time limit and
+its simplification converges within its own (the trees grow in the same order; only how far they get
+before a limit depends on the CPU).
 """
 
 from __future__ import annotations
@@ -48,12 +57,35 @@ class PlannerConfig:
 @dataclass
 class PlanResult:
     success: bool
+    reproducible: bool  # OMPL's samplers were seeded by this attempt's seed (the process's first plan)
     status: str  # OMPL's planner status
     planning_time_s: float
     target: float  # object coordinate where the goal region begins
     path: np.ndarray  # (N, 8) states (arm q, object coordinate); empty on failure
     path_length: float  # ambient (joint-space) length of the path
     reversals: int  # direction reversals of the object joint along the path
+
+
+def attempt_seed(seed: int, case: int, attempt: int) -> int:
+    """The seed of attempt `attempt` on case `case` of a run seeded `seed`, in [1, 2**32 - 1] (OMPL
+    ignores 0); independent streams for neighbouring (seed, case, attempt)."""
+    for name, value in (("seed", seed), ("case", case), ("attempt", attempt)):
+        if value < 0:
+            raise ValueError(f"{name} must be >= 0 to derive an attempt seed, got {value}")
+    return int(np.random.SeedSequence((seed, case, attempt)).generate_state(1)[0]) % (2**32 - 1) + 1
+
+
+_ompl_seeded = False  # whether this process has seeded OMPL's generator (then sampled from it)
+
+
+def _seed_ompl(seed: int) -> bool:
+    """Seed OMPL's samplers with `seed` if this is the process's first attempt; whether it was."""
+    global _ompl_seeded
+    if _ompl_seeded:
+        return False
+    ou.RNG.setSeed(seed)
+    _ompl_seeded = True
+    return True
 
 
 def direction_reversals(values, threshold: float) -> int:
@@ -157,9 +189,12 @@ class ObjectJointGoal(ob.GoalSampleableRegion):
         return 1000
 
 
-def plan(held: HeldGrasp, config: PlannerConfig, seed: int = 0) -> PlanResult:
-    """One planning attempt from the held start; a failure (no exact solution within the time
-    limit) is a PlanResult with success False, not an exception."""
+def plan(held: HeldGrasp, config: PlannerConfig, seed: int = 1) -> PlanResult:
+    """One planning attempt from the held start, seeded by `seed` (> 0; see the module's note on
+    reproducibility); a failure (no exact solution within the time limit) is a PlanResult with
+    success False, not an exception."""
+    if seed < 1:
+        raise ValueError(f"the attempt seed must be >= 1 (OMPL ignores 0), got {seed}")
     ou.setLogLevel(ou.LOG_WARN)
     low_q, high_q = arm_bounds(config.joint_limit)
     low_o, high_o = object_bounds(held)
@@ -174,6 +209,7 @@ def plan(held: HeldGrasp, config: PlannerConfig, seed: int = 0) -> PlanResult:
         raise ValueError(f"target {target:.4g} must lie above the start {held.start[N_ARM]:.4g} and within the "
                          f"object's bound {high_o:.4g}")
 
+    reproducible = _seed_ompl(seed)  # before any OMPL object that could draw a sampler seed
     ambient = ob.RealVectorStateSpace(DIM)
     bounds = ob.RealVectorBounds(DIM)
     for i in range(DIM):
@@ -198,13 +234,13 @@ def plan(held: HeldGrasp, config: PlannerConfig, seed: int = 0) -> PlanResult:
     planning_time = time.perf_counter() - began
     success = bool(setup.haveExactSolutionPath())
     if not success:
-        return PlanResult(False, status.asString(), planning_time, target, np.zeros((0, DIM)), 0.0, 0)
+        return PlanResult(False, reproducible, status.asString(), planning_time, target, np.zeros((0, DIM)), 0.0, 0)
     if config.simplify_time > 0:
         setup.simplifySolution(config.simplify_time)
     path = setup.getSolutionPath()
     path.interpolate()
     states = np.array([[path.getState(k)[i] for i in range(DIM)] for k in range(path.getStateCount())])
     return PlanResult(
-        True, status.asString(), planning_time, target, states, float(path.length()),
+        True, reproducible, status.asString(), planning_time, target, states, float(path.length()),
         direction_reversals(states[:, N_ARM], config.reversal_threshold),
     )
