@@ -118,3 +118,59 @@ def test_mixed_sampler_flags_offline_rows_and_keeps_the_ratio_per_chunk(dataset,
     for chunk in sample.split(16):  # every critic step of the update sees the exact 1:1 split
         assert int(chunk[schema.TD_OFFLINE].sum()) == 8
     assert not replay.MixedReplay(online, None, 0.0).sample(8)[schema.TD_OFFLINE].any()
+
+
+def _torchrl_mixed_sample(mixed: replay.MixedReplay, batch: int, chunks: int) -> TensorDict:
+    """The mixed batch from TorchRL's own `sample` of each buffer (the reference for `draw`/`gather`)."""
+    out = []
+    n_offline, n_online = mixed.split(batch)
+    for _ in range(chunks):
+        parts = [(mixed.offline.sample(n_offline), True)] if n_offline else []
+        parts += [(mixed.online.sample(n_online), False)] if n_online else []
+        keys = parts[-1][0].keys(include_nested=True, leaves_only=True)
+        for rows, offline in parts:
+            rows = rows.select(*keys)
+            rows[schema.TD_OFFLINE] = torch.full((len(rows),), offline)
+            out.append(rows)
+    return torch.cat(out)
+
+
+def test_drawn_indices_gather_what_torchrl_samples(dataset, env, tmp_path):
+    offline = replay.offline_buffer([dataset], env.observation_space, env.action_space)
+    online = replay.online_buffer(1000)
+    online.extend(replay.load_lerobot_transitions(
+        make_dataset(tmp_path / "online", episodes=2, length=10, marker=0.0, seed=1), env.observation_space, env.action_space
+    ))
+    for ratio, batch, chunks in [(0.5, 16, 1), (0.5, 7, 3), (0.0, 8, 2), (1.0, 8, 1)]:
+        mixed = replay.MixedReplay(online, offline if ratio else None, ratio)
+        torch.manual_seed(3)
+        expected = _torchrl_mixed_sample(mixed, batch, chunks)
+        torch.manual_seed(3)
+        got = mixed.gather(mixed.draw(batch, chunks))
+        assert set(got.keys(True, True)) == set(expected.keys(True, True))
+        assert (got == expected).all()
+        assert got.batch_size == torch.Size([batch * chunks])
+
+
+def test_shared_storage_shows_rows_written_after_a_fork(dataset, env):
+    import multiprocessing as mp
+
+    online = replay.online_buffer(100)
+    first = replay.load_lerobot_transitions(dataset, env.observation_space, env.action_space)
+    online.extend(first[:5])
+    mixed = replay.MixedReplay(online, None, 0.0).share_memory_()
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe()
+
+    def read(conn):
+        index = conn.recv()
+        conn.send(mixed.gather([(None, index)])[schema.TD_OBS].numpy())
+
+    process = ctx.Process(target=read, args=(child,))
+    process.start()
+    online.extend(first[5:12])  # written after the fork: the child reads them from shared memory
+    index = torch.arange(5, 12)
+    parent.send(index)
+    rows = parent.recv()
+    process.join(10)
+    np.testing.assert_array_equal(rows, first[5:12][schema.TD_OBS].numpy())

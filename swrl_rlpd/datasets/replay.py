@@ -222,21 +222,46 @@ class MixedReplay:
         n_offline = round(self.ratio * batch_size)
         return n_offline, batch_size - n_offline
 
-    def sample(self, batch_size: int, chunks: int = 1) -> TensorDict:
-        if chunks > 1:
-            return torch.cat([self.sample(batch_size) for _ in range(chunks)])
+    def draw(self, batch_size: int, chunks: int = 1) -> list[tuple[torch.Tensor | None, torch.Tensor | None]]:
+        """The indices `sample` would gather (offline, online) per chunk, drawn from the same random
+        streams in the same order: a learner process gathers them from the shared storage itself."""
         n_offline, n_online = self.split(batch_size)
-        parts = []  # (batch, from the offline buffer)
-        if n_offline:
-            parts.append((self.offline.sample(n_offline), True))
-        if n_online:
-            if len(self.online) == 0:
-                raise ValueError("the online buffer is empty: add transitions before sampling")
-            parts.append((self.online.sample(n_online), False))
-        keys = parts[-1][0].keys(include_nested=True, leaves_only=True)
+        if n_online and len(self.online) == 0:
+            raise ValueError("the online buffer is empty: add transitions before sampling")
+        out = []
+        for _ in range(chunks):
+            offline = self.offline.sampler.sample(self.offline.storage, n_offline)[0] if n_offline else None
+            online = self.online.sampler.sample(self.online.storage, n_online)[0] if n_online else None
+            out.append((offline, online))
+        return out
+
+    def gather(self, drawn: list[tuple[torch.Tensor | None, torch.Tensor | None]]) -> TensorDict:
+        """The batch of `draw`'s indices, rows as `TensorDictReplayBuffer.sample` returns them (with
+        their "index"), each flagged in `schema.TD_OFFLINE`."""
         batches = []
-        for batch, offline in parts:
-            batch = batch.select(*keys)
-            batch[schema.TD_OFFLINE] = torch.full((len(batch),), offline)
-            batches.append(batch)
+        for offline_index, online_index in drawn:
+            rows = []
+            for buffer, index, offline in ((self.offline, offline_index, True), (self.online, online_index, False)):
+                if index is not None:
+                    batch = buffer.storage.get(index)
+                    batch["index"] = index
+                    rows.append((batch, offline))
+            keys = rows[-1][0].keys(include_nested=True, leaves_only=True)
+            for batch, offline in rows:
+                batch = batch.select(*keys)
+                batch[schema.TD_OFFLINE] = torch.full((len(batch),), offline)
+                batches.append(batch)
         return batches[0] if len(batches) == 1 else torch.cat(batches)
+
+    def sample(self, batch_size: int, chunks: int = 1) -> TensorDict:
+        return self.gather(self.draw(batch_size, chunks))
+
+    def share_memory_(self) -> "MixedReplay":
+        """Moves the storages to shared memory (memmaps already are), so that a process forked
+        afterwards gathers the rows this one keeps writing."""
+        for buffer in (self.offline, self.online):
+            if buffer is not None and len(buffer):
+                rows = buffer.storage._storage  # torchrl keeps no public handle on the allocated tensors
+                if not (rows.is_shared() or rows.is_memmap()):
+                    rows.share_memory_()
+        return self

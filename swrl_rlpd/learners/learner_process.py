@@ -1,16 +1,16 @@
 """A policy's gradient updates in a process of its own (`learner_backend="process"`), so that
 SwRL's two policies learn on two cores at once without sharing Python's GIL, which serialises the
-Python half of each update in threads. Each round's batches cross a pipe (pickled, ~0.3 MB each),
-which on the project's 2-core machine costs more than the GIL does: the thread learners stay the
-default (figures: README, benchmarks).
+Python half of each update in threads.
 
-The agent's parameters and buffers go to shared memory and the process is forked from the trainer,
-so it starts with the trainer's agent exactly as it is (weights, optimizer state, the update
-generator's state) and its in-place updates are the trainer's weights. The trainer draws every
-batch, in the order the sequential loop draws them, and sends it down a pipe; it waits for the
-round to end before it acts again, so nothing reads weights that are being written. The optimizer
-and generator states live in the process and come back for a checkpoint (`pull_state`). The weights
-are therefore those of the sequential loop, bit for bit.
+The agent's parameters and buffers and the policy's replay storage go to shared memory and the
+process is forked from the trainer, so it starts with the trainer's agent exactly as it is
+(weights, optimizer state, the update generator's state), its in-place updates are the trainer's
+weights, and it reads the transitions the trainer keeps writing. The trainer draws every batch's
+indices (`MixedReplay.draw`), in the order the sequential loop draws them, and sends only those
+down a pipe; the process gathers the rows itself. The trainer waits for the round to end before it
+acts again, so nothing reads weights that are being written. The optimizer and generator states
+live in the process and come back for a checkpoint (`pull_state`). The weights are therefore those
+of the sequential loop, bit for bit.
 
 A process that dies (killed, out of memory) is reported as `LearnerDied`; the trainer then stops
 without writing a checkpoint, so the last good one stays and `--resume` continues from it. The
@@ -27,6 +27,7 @@ import traceback
 
 import torch
 
+from swrl_rlpd.datasets.replay import MixedReplay
 from swrl_rlpd.learners.tqc import TQCAgent
 
 _POLL_S = 0.5  # how often a waiting trainer checks that its learner is still alive
@@ -36,7 +37,7 @@ class LearnerDied(RuntimeError):
     pass
 
 
-def _serve(conn, agent: TQCAgent, threads: int) -> None:
+def _serve(conn, agent: TQCAgent, replay: MixedReplay, threads: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     torch.set_num_threads(threads)
@@ -47,8 +48,8 @@ def _serve(conn, agent: TQCAgent, threads: int) -> None:
             return  # the trainer is gone
         try:
             if command == "update":
-                for batch in payload:
-                    metrics = agent.update(batch)
+                for drawn in payload:
+                    metrics = agent.update(replay.gather(drawn))
                 reply = ("ok", metrics)
             elif command == "state":
                 reply = ("ok", agent.optimizer_state_dict())
@@ -62,16 +63,19 @@ def _serve(conn, agent: TQCAgent, threads: int) -> None:
 
 
 class LearnerProcess:
-    """One policy's learner: `submit(batches)`, then `result()` -> the last update's metrics."""
+    """One policy's learner over its replay: `submit(drawn)` (one `MixedReplay.draw` per update),
+    then `result()` -> the last update's metrics. Make it once the replay holds transitions: its
+    storage is allocated by the first write, and only storage allocated before the fork is shared."""
 
-    def __init__(self, name: str, agent: TQCAgent, threads: int):
+    def __init__(self, name: str, agent: TQCAgent, replay: MixedReplay, threads: int):
         if agent.device.type != "cpu":
             raise ValueError("learner processes share CPU memory; on a GPU use the thread learners")
         self.name, self.agent = name, agent
         agent.loss.share_memory()
+        replay.share_memory_()
         ctx = mp.get_context("fork")  # the child must start from this process's agent, not a rebuilt one
         self._conn, child = ctx.Pipe()
-        self.process = ctx.Process(target=_serve, args=(child, agent, threads), name=f"learner-{name}", daemon=True)
+        self.process = ctx.Process(target=_serve, args=(child, agent, replay, threads), name=f"learner-{name}", daemon=True)
         self.process.start()
         child.close()
         self._pending = 0
@@ -98,8 +102,8 @@ class LearnerProcess:
         return (f"the learner process of policy {self.name} died (exit code {self.process.exitcode}); the run "
                 "stopped without a checkpoint, so the last one is intact: continue with --resume")
 
-    def submit(self, batches) -> None:
-        self._send("update", batches)
+    def submit(self, drawn: list) -> None:
+        self._send("update", drawn)
 
     def result(self) -> dict[str, float]:
         return self._receive()

@@ -235,7 +235,7 @@ class SwRLTrainer:
         for i, n in enumerate(self.names):  # each update's noise from its own stream: thread-order free
             self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
-        self._learners = None  # parallel_learners: a thread pool, or a LearnerProcess per policy; made in train()
+        self._learners = None  # parallel_learners: a thread pool made in train(), or a LearnerProcess per policy
         self.n_force = int(self.env.action_space["force"].n)
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
@@ -334,16 +334,22 @@ class SwRLTrainer:
 
     def update_round(self) -> dict[str, float]:
         """`updates_per_round` updates of every policy. The batches are drawn here, in the order
-        the sequential loop draws them; each policy's updates then run in its own thread (with
-        `parallel_learners`) or one policy after the other. An update reads only its batch and its
-        own agent (its noise from the agent's generator), so both ways give the same weights."""
-        batches: dict[str, list[TensorDict]] = {n: [] for n in self.names}
+        the sequential loop draws them; each policy's updates then run in its own thread or process
+        (with `parallel_learners`) or one policy after the other. An update reads only its batch and
+        its own agent (its noise from the agent's generator), so every way gives the same weights.
+        Learner processes get the drawn indices and gather the rows themselves."""
+        processes = isinstance(self._learners, dict)
+        batches: dict[str, list] = {n: [] for n in self.names}
         for _ in range(self.updates_per_round):
             for n in self.names:
                 c = self.agents[n].config
                 if c.obs_norm and self.updates[n] == 0 and not batches[n]:
                     self._fit_obs_norm(n)
-                batches[n].append(self.replays[n].sample(c.batch_size, chunks=c.utd))
+                drawn = self.replays[n].draw(c.batch_size, chunks=c.utd)
+                batches[n].append(drawn if processes else self.replays[n].gather(drawn))
+        if processes and not self._learners:  # forked now that the online storage is allocated
+            self._learners = {n: LearnerProcess(n, self.agents[n], self.replays[n], self.run.torch_threads)
+                              for n in self.names}
 
         def learn(name: str) -> dict[str, float]:
             for batch in batches[name]:
@@ -430,7 +436,7 @@ class SwRLTrainer:
             threads = run.torch_threads
             # a daemonic process (a multiprocessing pool's worker) may not fork children: threads there
             if run.learner_backend == "process" and self.device.type == "cpu" and not mp.current_process().daemon:
-                self._learners = {n: LearnerProcess(n, self.agents[n], threads) for n in self.names}
+                self._learners = {}  # a LearnerProcess per policy, forked at the first update round
             else:
                 self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
                                                     initializer=lambda: torch.set_num_threads(threads))
