@@ -75,11 +75,13 @@ def aggregate(per_case: list[dict], manual_per_case: list[dict] | None = None) -
     if not per_case:
         raise ValueError("aggregate needs at least one evaluated case")
     theta = np.array([c["articulated"] for c in per_case])
+    manipulability = np.array([c["manipulability_mean"] for c in per_case], dtype=float)
     summary = {
         "n_cases": len(per_case),
         "articulated_mean": float(theta.mean()),
         "articulated_std": float(theta.std()),
-        "manipulability_mean": float(np.nanmean([c["manipulability_mean"] for c in per_case])),
+        # NaN where no case has one (every planning attempt failed), without numpy's empty-mean warning
+        "manipulability_mean": float(np.nanmean(manipulability)) if np.isfinite(manipulability).any() else float("nan"),
         "episode_time_mean_s": float(np.mean([c["episode_time_s"] for c in per_case])),
         "return_sk_mean": float(np.mean([c["return_sk"] for c in per_case])),
         "return_sr_mean": float(np.mean([c["return_sr"] for c in per_case])),
