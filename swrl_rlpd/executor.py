@@ -138,10 +138,11 @@ class RayExecutor:
         self.max_retries = max_retries
         self.started = not ray.is_initialized()
         if self.started:
-            if not address:
-                _token_for_a_local_instance()
             try:
-                ray.init(address=address or None, include_dashboard=False, configure_logging=False)
+                if address:
+                    ray.init(address=address, include_dashboard=False, configure_logging=False)
+                else:
+                    init_local_ray()
             except ConnectionError as err:
                 raise ConnectionError(
                     f"--address {address}: no Ray cluster there ({err}); start one with `ray start --head` "
@@ -194,6 +195,16 @@ class RayExecutor:
 
 
 _DONE = object()
+
+
+def init_local_ray(**options) -> None:
+    """Start a Ray instance of our own on this machine. `address="local"`: `ray.init()` without an
+    address joins the cluster last named in /tmp/ray/ray_current_cluster, which a stopped (or killed)
+    `ray start` leaves behind, and then waits on a GCS that is gone."""
+    import ray
+
+    _token_for_a_local_instance()
+    ray.init(address="local", include_dashboard=False, configure_logging=False, **options)
 
 
 def _token_for_a_local_instance() -> None:

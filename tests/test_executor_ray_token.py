@@ -30,6 +30,7 @@ def test_a_fresh_private_token_file_is_named_for_the_instance(no_token):
         assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
     finally:
         os.remove(path)
+        del os.environ["RAY_AUTH_TOKEN_PATH"]
 
 
 @pytest.mark.parametrize("setting", [("RAY_AUTH_MODE", "disabled"), ("RAY_AUTH_TOKEN", "abc"), ("home", "")])
@@ -42,3 +43,22 @@ def test_the_users_own_token_or_choice_is_kept(no_token, tmp_path, setting):
         no_token.setenv(key, value)
     _token_for_a_local_instance()
     assert "RAY_AUTH_TOKEN_PATH" not in os.environ
+
+
+def test_no_address_starts_our_own_instance_even_where_a_stopped_cluster_is_named(no_token):
+    """A killed `ray start` leaves its address in /tmp/ray/ray_current_cluster; `ray.init()` with no
+    address would join it and wait on a GCS that is gone."""
+    import ray
+    from ray._private import services
+
+    from swrl_rlpd.executor import BackendConfig, open_executor
+
+    no_token.delenv("RAY_ADDRESS", raising=False)
+    no_token.setattr(services, "find_bootstrap_address", lambda temp_dir: "127.0.0.1:9")  # nothing listens
+    try:
+        with open_executor(BackendConfig(backend="ray"), 1) as executor:
+            assert list(executor.map(lambda _, x: -x, [1, 2])) == [-1, -2]
+            assert ray.is_initialized()
+        assert not ray.is_initialized()
+    finally:
+        os.remove(os.environ.pop("RAY_AUTH_TOKEN_PATH"))

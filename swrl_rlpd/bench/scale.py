@@ -13,7 +13,7 @@ import time
 
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_cases
-from swrl_rlpd.executor import BackendConfig
+from swrl_rlpd.executor import BackendConfig, init_local_ray
 
 ENV_ID = "swrl_rlpd/Drawer-v0"
 WORKERS = 2
@@ -32,7 +32,7 @@ def run(quick: bool = False) -> dict:
     spec = PolicySpec("manual", ENV_ID)
     local_rate, local_cases = _cases_per_s(spec, cases, BackendConfig())
     start = time.perf_counter()
-    ray.init(num_cpus=WORKERS, include_dashboard=False, configure_logging=False)
+    init_local_ray(num_cpus=WORKERS)
     ray_start_s = time.perf_counter() - start
     try:
         ray_rate, ray_cases = _cases_per_s(spec, cases, BackendConfig(backend="ray"))
