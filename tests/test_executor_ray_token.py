@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import os
 import stat
+import subprocess
+import sys
+import textwrap
 
 import pytest
 
@@ -47,18 +50,21 @@ def test_the_users_own_token_or_choice_is_kept(no_token, tmp_path, setting):
 
 def test_no_address_starts_our_own_instance_even_where_a_stopped_cluster_is_named(no_token):
     """A killed `ray start` leaves its address in /tmp/ray/ray_current_cluster; `ray.init()` with no
-    address would join it and wait on a GCS that is gone."""
-    import ray
-    from ray._private import services
-
-    from swrl_rlpd.executor import BackendConfig, open_executor
-
+    address would join it and wait on a GCS that is gone. Run in a child process: a Ray driver keeps
+    the first token it used, which would break the test cluster of tests/test_scale_ray.py."""
     no_token.delenv("RAY_ADDRESS", raising=False)
-    no_token.setattr(services, "find_bootstrap_address", lambda temp_dir: "127.0.0.1:9")  # nothing listens
-    try:
-        with open_executor(BackendConfig(backend="ray"), 1) as executor:
-            assert list(executor.map(lambda _, x: -x, [1, 2])) == [-1, -2]
-            assert ray.is_initialized()
-        assert not ray.is_initialized()
-    finally:
-        os.remove(os.environ.pop("RAY_AUTH_TOKEN_PATH"))
+    child = textwrap.dedent("""
+        import os, ray
+        from ray._private import services
+        from swrl_rlpd.executor import BackendConfig, open_executor
+        services.find_bootstrap_address = lambda temp_dir: "127.0.0.1:9"  # a stopped cluster: nothing listens
+        try:
+            with open_executor(BackendConfig(backend="ray"), 1) as executor:
+                print("RESULT", list(executor.map(lambda _, x: -x, [1, 2])), ray.is_initialized())
+            print("AFTER", ray.is_initialized())
+        finally:
+            os.remove(os.environ["RAY_AUTH_TOKEN_PATH"])
+    """)
+    out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=180)
+    assert "RESULT [-1, -2] True" in out.stdout, out.stdout + out.stderr
+    assert "AFTER False" in out.stdout
