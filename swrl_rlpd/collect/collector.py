@@ -165,8 +165,9 @@ def _worker_episode(worker: tuple, seed: int) -> dict[str, np.ndarray]:
 
 class _OneAhead:
     """Iterates `episodes` one episode ahead in a thread of its own, so that the next episode runs
-    while this thread writes the last one: the C++ controller's step releases the GIL, and the
-    physics is most of an episode's time. The order is unchanged, and no finished episode waits
+    while this thread writes the last one (the C++ controller's step releases the GIL). Measured
+    with `bench dataset` on 2 cores it gains nothing yet: collection runs at the env's and the
+    writer's rates one after the other (README, Benchmarks). The order is unchanged, and no finished episode waits
     unwritten behind another (a signal during a write still keeps every finished episode). On exit
     the thread stops after the episode it is in and closes `episodes` (dropping the ones in flight)."""
 
