@@ -254,6 +254,39 @@ def test_bc_weight_adds_the_cloning_term_on_offline_rows_only(discrete):
             assert float(agent.loss.actor_loss(no_offline)["loss_actor"]) == pytest.approx(losses[0.0], rel=1e-5)
 
 
+@pytest.mark.parametrize("discrete", [True, False])
+def test_bc_rows_all_clones_every_row_toward_its_expert_action(discrete):
+    """bc_rows="all": the term covers online rows too, toward the stored expert action, not the
+    action taken; "offline" ignores the expert labels."""
+    obs_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    space = gym.spaces.Discrete(3) if discrete else gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    n = 32
+    action = torch.randint(0, 3, (n,)) if discrete else torch.rand(n, 2) * 2 - 1
+    expert = torch.randint(0, 3, (n,)) if discrete else torch.rand(n, 2) * 2 - 1
+    batch = _offline_batch(n, 4, action, torch.arange(n) < n // 2)
+    batch[schema.TD_EXPERT_ACTION] = expert
+    losses = {}
+    for rows, weight in (("all", 0.0), ("all", 3.0), ("offline", 3.0)):
+        torch.manual_seed(0)
+        agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
+                                                     drop_per_critic=1, batch_size=n, bc_weight=weight, bc_rows=rows))
+        agent.use_generator(0)
+        losses[rows, weight] = float(agent.loss.actor_loss(batch)["loss_actor"])
+    actor, obs = agent.loss.actor, batch["observation"]
+    if discrete:
+        bc_all = nn.functional.cross_entropy(actor(obs), expert)
+        bc_offline = nn.functional.cross_entropy(actor(obs[: n // 2]), action[: n // 2])
+    else:
+        bc_all = (actor.deterministic(obs) - expert).square().sum(-1).mean()
+        bc_offline = (actor.deterministic(obs[: n // 2]) - action[: n // 2]).square().sum(-1).mean()
+    assert losses["all", 3.0] - losses["all", 0.0] == pytest.approx(3.0 * float(bc_all), rel=1e-4)
+    assert losses["offline", 3.0] - losses["all", 0.0] == pytest.approx(3.0 * float(bc_offline), rel=1e-4)
+    assert abs(float(bc_all) - float(bc_offline)) > 1e-3  # the two labels are told apart
+    with pytest.raises(ValueError, match="bc_rows must be one of offline, all"):
+        TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
+                                             drop_per_critic=1, bc_rows="online"))
+
+
 def test_obs_norm_fits_every_network_and_is_saved():
     obs_space = gym.spaces.Box(-10.0, 10.0, (10, 3), dtype=np.float32)
     agent = TQCAgent(obs_space, gym.spaces.Discrete(2), TQCConfig(features="lstm", lstm_hidden=4, actor_hidden=(4,),

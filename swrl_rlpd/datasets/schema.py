@@ -69,6 +69,9 @@ TD_DONE = "done"
 TD_OBJECT_JOINT_VEL = "object_joint_vel"
 # set by the mixed sampler: True on the rows that came from the offline (demonstration) buffer
 TD_OFFLINE = "is_offline"
+# the action the Manual rule takes in the row's observation (S_K: its force index), stored by the
+# trainer when a policy clones toward it on every row (TQCConfig.bc_rows = "all", DAgger-style)
+TD_EXPERT_ACTION = "expert_action"
 
 FRAME_NAMES = (
     [f"q{i}_norm" for i in range(1, 8)]

@@ -15,6 +15,8 @@
 - `cpu-td3bc-tight`: `cpu-td3bc` with the S_R rotation offsets clamped at 0.1 rad instead of
   0.6 (a task variant, `EnvConfig.max_rot_offset`), in training and in every evaluation of its
   checkpoints.
+- `cpu-dagger`: `cpu-td3bc-tight` with the S_K policy cloned toward the Manual rule's choice on
+  every row of its batches (online ones too, DAgger-style), not only on the demonstrations.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -97,8 +99,20 @@ PRESETS["cpu-td3bc"] = {
 # +4.7 % (lever); this variant trains with the clamp, so that the force policy learns in the poses
 # the S_R policy can reach.
 PRESETS["cpu-td3bc-tight"] = {**PRESETS["cpu-td3bc"], "env": {"max_rot_offset": 0.1}}
+# The named learner variant that clones the S_K policy toward the Manual rule in the states it meets
+# (issue: the force policy; DAgger's relabelling): `cpu-td3bc-tight`'s S_K policy is cloned only on
+# the demonstrations, whose S_R accelerations are all 0; in the states its own S_R policy leads to
+# it took the large decrease at 0 N on a still wheel and held it for the whole episode (23 of the
+# 120 paper handwheel cases stalled, results/table1_cpu_td3bc_tight_100k_valves/), where Manual
+# raises the force. Here every row of the S_K batch, online ones included, carries the rule's
+# choice for its observation (schema.TD_EXPERT_ACTION) and the weight-10 cloning covers them all.
+PRESETS["cpu-dagger"] = {
+    **PRESETS["cpu-td3bc-tight"],
+    "policies": {**PRESETS["cpu-td3bc-tight"]["policies"],
+                 "sk": {**PRESETS["cpu-td3bc-tight"]["policies"]["sk"], "bc_rows": "all"}},
+}
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows")
 
 
 def policy_overrides(run) -> dict[str, dict]:

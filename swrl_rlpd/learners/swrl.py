@@ -94,6 +94,7 @@ from swrl_rlpd.learners.swrl_policy import (
     force_index_to_continuous,
 )
 from swrl_rlpd.learners.tqc import TQCConfig
+from swrl_rlpd.policies.manual import ManualPolicy
 
 TRAINERS = tuple(POLICIES)
 LEARNER_BACKENDS = ("process", "thread")
@@ -114,7 +115,7 @@ class SwRLConfig:
     )
     preset: str = dataclasses.field(
         default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
-                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight' or 'paper' (the paper's sizes and cadence, for a GPU)"}
+                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger' or 'paper' (the paper's sizes and cadence, for a GPU)"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
@@ -139,6 +140,11 @@ class SwRLConfig:
     )
     sr_bc_weight: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "behaviour-cloning weight of the S_R actor on offline rows (default from the preset)"}
+    )
+    sk_bc_rows: Optional[str] = dataclasses.field(
+        default=None,
+        metadata={"help": "rows of the S_K behaviour cloning: 'offline' (the demonstrations) or 'all' (every row, "
+                  "toward the Manual rule's choice in its observation, DAgger-style; default from the preset)"},
     )
     sr_alive: Optional[str] = dataclasses.field(
         default=None,
@@ -237,6 +243,14 @@ class SwRLTrainer:
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
         self._learners = None  # parallel_learners: a thread pool made in train(), or a LearnerProcess per policy
         self.n_force = int(self.env.action_space["force"].n)
+        # policies cloned toward the Manual rule on every row store its choice in each transition
+        self.expert_labelled = tuple(n for n in self.names if self.agents[n].config.bc_rows == "all")
+        if set(self.expert_labelled) - {"sk"}:
+            raise ValueError("bc_rows='all' clones toward the Manual force rule, which only the S_K policy acts in: "
+                             f"set it for sk only, not {sorted(set(self.expert_labelled) - {'sk'})}")
+        self.expert = ManualPolicy(self.env) if self.expert_labelled else None
+        self.keys = {n: buffer_keys(n) + ([schema.TD_EXPERT_ACTION] if n in self.expert_labelled else [])
+                     for n in self.names}
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
             "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(self.datasets)),
@@ -252,7 +266,7 @@ class SwRLTrainer:
         for n in self.names:
             offline_n = None
             if ratios[n] > 0:
-                data = offline.select(*buffer_keys(n))
+                data = offline.select(*self.keys[n])
                 offline_n = TensorDictReplayBuffer(storage=LazyTensorStorage(len(data)))
                 offline_n.extend(data)
                 self._offline_frames[n] = data[schema.TD_OBS]
@@ -287,6 +301,8 @@ class SwRLTrainer:
             self.env.unwrapped.velocity_band, cfg.sr_alive, cfg.terminal_reward,
         )
         nxt[schema.TD_REWARD] = nxt[schema.TD_REWARD_SK] + nxt[schema.TD_REWARD_SR]
+        if self.expert is not None:
+            data[schema.TD_EXPERT_ACTION] = self.expert.force_indices(data[schema.TD_OBS][:, -1])
         if "vanilla" in self.names:
             force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
             data[schema.TD_ACTION] = torch.cat([force, data[schema.TD_ACTION_REDUNDANT]], dim=-1)
@@ -305,6 +321,8 @@ class SwRLTrainer:
             schema.TD_ACTION_REDUNDANT: redundant,
             schema.TD_ACTION: torch.cat([torch.tensor([force_u]), redundant]),
         }
+        if self.expert is not None:  # the rule's choice in this observation (the window's newest frame)
+            actions[schema.TD_EXPERT_ACTION] = torch.tensor(self.expert.force_index(np.asarray(obs)[-1]), dtype=torch.int64)
         rewards = {schema.TD_REWARD_SK: r_sk, schema.TD_REWARD_SR: r_sr, schema.TD_REWARD: r_sk + r_sr}
         return transition(obs, next_obs, actions, rewards, terminated, truncated)
 
@@ -321,7 +339,7 @@ class SwRLTrainer:
 
     def add(self, td: TensorDict) -> None:
         for n in self.names:
-            self.buffers[n].add(td.select(*buffer_keys(n)))
+            self.buffers[n].add(td.select(*self.keys[n]))
 
     def _fit_obs_norm(self, name: str) -> None:
         """obs_norm: fit a policy's input statistics once, before its first update, on its offline

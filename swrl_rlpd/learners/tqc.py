@@ -16,6 +16,10 @@ Two named options beside the plain algorithm (both off by default):
   With `bc_normalise_q` the RL part of the actor loss is divided by the batch's mean |Q| (no
   gradient), as TD3+BC scales its Q term (lambda = alpha / mean|Q|), so `bc_weight` weighs BC
   against a unit-scale Q whatever the reward scale (R_SR's Q is ~100, R_SK's ~1-10).
+  With `bc_rows="all"` the term covers every row of the batch, toward the expert's action in that
+  row's observation (`schema.TD_EXPERT_ACTION`, which the trainer stores), as DAgger labels the
+  learner's own states: the demonstrations alone say nothing about the states the other policies
+  lead to.
 - `obs_norm`: the networks standardise each input feature with statistics fitted once
   (`fit_obs_norm`, from the offline data or the first online steps) and saved with the weights.
 
@@ -81,6 +85,11 @@ class TQCConfig:
         metadata={"help": "weight of a behaviour-cloning term in the actor loss on the batch's offline rows "
                   "(0: the plain RLPD/TQC actor)"},
     )
+    bc_rows: str = dataclasses.field(
+        default="offline",
+        metadata={"help": "with bc_weight: 'offline' (the demonstrated action on the offline rows) or 'all' "
+                  "(every row, toward its stored expert action, schema.TD_EXPERT_ACTION)"},
+    )
     bc_normalise_q: bool = dataclasses.field(
         default=False,
         metadata={"help": "with bc_weight: divide the actor's RL loss by mean |Q| (TD3+BC), so bc_weight is "
@@ -93,6 +102,9 @@ class TQCConfig:
     obs_key: str = schema.TD_OBS
     action_key: str = schema.TD_ACTION
     reward_key: str = schema.TD_REWARD
+
+
+BC_ROWS = ("offline", "all")
 
 
 def quantile_huber_loss(quantiles: torch.Tensor, target: torch.Tensor, kappa: float = 1.0) -> torch.Tensor:
@@ -177,19 +189,26 @@ class _TQCBase(nn.Module):
     def update_target(self) -> None:
         _polyak(self.target_critic, self.critic, self.config.tau)
 
-    def _rl_scale(self, q: torch.Tensor, offline: Optional[torch.Tensor]) -> torch.Tensor | float:
+    def _rl_scale(self, q: torch.Tensor, cloned: Optional[tuple]) -> torch.Tensor | float:
         """The divisor of the actor's RL loss: mean |Q| (no gradient) under bc_normalise_q while
         the BC term applies, else 1."""
-        if offline is None or not self.config.bc_normalise_q:
+        if cloned is None or not self.config.bc_normalise_q:
             return 1.0
         return q.detach().abs().mean().clamp_min(1e-6)
 
-    def _offline_rows(self, td: TensorDict) -> Optional[torch.Tensor]:
-        """The mask of the batch's offline rows when the BC term applies (and there are any)."""
-        if self.config.bc_weight <= 0 or schema.TD_OFFLINE not in td.keys():
+    def _cloned_rows(self, td: TensorDict) -> Optional[tuple[torch.Tensor, torch.Tensor]]:
+        """(row mask, target actions of those rows) when the BC term applies, else None: the
+        offline rows and their demonstrated actions, or (`bc_rows="all"`) every row and its
+        stored expert action."""
+        if self.config.bc_weight <= 0:
+            return None
+        if self.config.bc_rows == "all":
+            target = td[schema.TD_EXPERT_ACTION]
+            return torch.ones(target.shape[0], dtype=torch.bool, device=target.device), target
+        if schema.TD_OFFLINE not in td.keys():
             return None
         mask = td[schema.TD_OFFLINE].reshape(-1)
-        return mask if bool(mask.any()) else None
+        return (mask, td[self.config.action_key][mask]) if bool(mask.any()) else None
 
 
 class TQCLoss(_TQCBase):
@@ -211,11 +230,11 @@ class TQCLoss(_TQCBase):
         obs = td[self.config.obs_key]
         action, log_prob = self.actor.sample(obs, self.generator)
         q = self._critic_frozen(obs, action).mean(dim=(0, -1))
-        offline = self._offline_rows(td)
-        loss = (self.alpha * log_prob - q).mean() / self._rl_scale(q, offline)
-        if offline is not None:
-            demo = td[self.config.action_key][offline]
-            loss = loss + self.config.bc_weight * (self.actor.deterministic(obs[offline]) - demo).square().sum(-1).mean()
+        cloned = self._cloned_rows(td)
+        loss = (self.alpha * log_prob - q).mean() / self._rl_scale(q, cloned)
+        if cloned is not None:
+            rows, demo = cloned
+            loss = loss + self.config.bc_weight * (self.actor.deterministic(obs[rows]) - demo).square().sum(-1).mean()
         return TensorDict(
             loss_actor=loss,
             loss_alpha=-(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean(),
@@ -248,11 +267,11 @@ class DiscreteTQCLoss(_TQCBase):
         pi = log_pi.exp()
         q = self._critic_frozen(obs).mean(dim=(0, -1))  # [B, K]
         entropy = -(pi * log_pi).sum(-1)
-        offline = self._offline_rows(td)
-        loss = (pi * (self.alpha * log_pi - q)).sum(-1).mean() / self._rl_scale(q, offline)
-        if offline is not None:
-            demo = td[self.config.action_key].reshape(-1)[offline].long()
-            loss = loss - self.config.bc_weight * log_pi[offline].gather(-1, demo.unsqueeze(-1)).mean()
+        cloned = self._cloned_rows(td)
+        loss = (pi * (self.alpha * log_pi - q)).sum(-1).mean() / self._rl_scale(q, cloned)
+        if cloned is not None:
+            rows, demo = cloned
+            loss = loss - self.config.bc_weight * log_pi[rows].gather(-1, demo.reshape(-1, 1).long()).mean()
         return TensorDict(
             loss_actor=loss,
             loss_alpha=-(self.log_alpha * (self.target_entropy - entropy.detach())).mean(),
@@ -298,6 +317,8 @@ class TQCAgent:
                 raise ValueError(f"TQC {name} must be >= 1, got {getattr(config, name)} (--{name.replace('_', '-')})")
         if config.bc_weight < 0:
             raise ValueError(f"bc_weight must be >= 0, got {config.bc_weight}")
+        if config.bc_rows not in BC_ROWS:
+            raise ValueError(f"bc_rows must be one of {', '.join(BC_ROWS)}, got {config.bc_rows!r}")
         if config.drop_per_critic >= config.n_quantiles:
             raise ValueError(
                 f"drop_per_critic={config.drop_per_critic} must be below n_quantiles={config.n_quantiles}"

@@ -10,6 +10,7 @@ source of demonstrations and the Manual baseline of the evaluation.
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from swrl_rlpd.envs.observation import JOINT_VEL_ESTIMATE, Q_NORM
 
@@ -57,6 +58,19 @@ class ManualPolicy:
         if speed > high:
             return self.choices["down"]
         return self.choices["hold"]
+
+    def force_indices(self, frames: torch.Tensor) -> torch.Tensor:
+        """`force_index` of each frame of a [N, FRAME_SIZE] tensor at once (int64 [N]): the labels
+        of a whole offline dataset, for cloning toward the rule in every state (TQCConfig.bc_rows)."""
+        c = self.choices
+        # compared as force_index compares: the speed as a float64, the joints in the frame's float32
+        speed = frames[:, JOINT_VEL_ESTIMATE.start].double().abs()
+        low, high = self.velocity_band
+        out = torch.full(speed.shape, c["hold"], dtype=torch.int64)
+        out[speed < low] = c["up"]
+        out[speed > high] = c["down"]
+        out[frames[:, Q_NORM].abs().amax(dim=-1) > self.near_limit_threshold] = c["cut"]
+        return out
 
     def act(self, obs: np.ndarray) -> dict:
         obs = np.asarray(obs)
