@@ -125,6 +125,27 @@ def test_bad_input_is_one_line_naming_it(minari_root, tmp_path, capsys):
         import_minari("other-v0", tmp_path / "other")
 
 
+def test_a_failed_export_leaves_no_half_written_dataset(minari_root, monkeypatch):
+    root = str(shipped_dataset("drawer"))
+    real = minari.create_dataset_from_buffers
+
+    def written_then_interrupted(*args, **kwargs):
+        real(*args, **kwargs)  # the dataset's folder and data are on disk; the metadata are not
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(minari, "create_dataset_from_buffers", written_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        export_minari(root, "swrl_rlpd/drawer-v0", episodes=1)
+    assert not (minari_root / "swrl_rlpd" / "drawer-v0").exists()
+    assert minari.list_local_datasets() == {}
+    monkeypatch.setattr(minari, "create_dataset_from_buffers", real)
+    assert export_minari(root, "swrl_rlpd/drawer-v0", episodes=1) == 1  # the id is free again
+    # a second export under a taken id fails and leaves the existing dataset as it was
+    with pytest.raises(ValueError, match="already exists"):
+        export_minari(root, "swrl_rlpd/drawer-v0", episodes=1)
+    assert minari.load_dataset("swrl_rlpd/drawer-v0").total_episodes == 1
+
+
 def test_without_the_extra_the_command_names_it(monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "minari", None)  # as if minari were not installed
     monkeypatch.delitem(sys.modules, "swrl_rlpd.datasets.minari_io", raising=False)

@@ -24,6 +24,7 @@ module does not import (ModuleNotFoundError "minari"); the CLI says which extra 
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import gymnasium as gym
@@ -31,6 +32,7 @@ import minari
 import numpy as np
 from minari.data_collector import EpisodeBuffer
 from minari.dataset.minari_dataset import parse_dataset_id
+from minari.storage import get_dataset_path
 
 from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.envs.flat_action import continuous_to_force_index
@@ -106,6 +108,8 @@ def export_minari(
         selected.append(episode)
     env_id = FLAT_ENV_ID_OF[ENV_IDS[collection["env_id"]]]
     env = gym.make(env_id, **collection.get("env_kwargs", {}))  # its spec (with the kwargs) is what Minari records
+    target = get_dataset_path(dataset_id)
+    existed = target.exists()  # Minari refuses an existing id; that dataset is not ours to remove
     try:
         dataset = minari.create_dataset_from_buffers(
             dataset_id,
@@ -123,15 +127,19 @@ def export_minari(
             requirements=[f"swrl-rlpd=={collection['env_version']}"] if "env_version" in collection else None,
             data_format="hdf5",
         )
+        dataset.storage.update_episode_metadata(
+            {"task": tasks[int(episode["task_index"][0])], "episode_index": int(episode["episode_index"][0])}
+            for episode in selected
+        )
+        dataset.storage.update_metadata(
+            {METADATA_KEY: {"features": features, "fps": int(info["fps"]), "collection": collection}}
+        )
+    except BaseException:
+        if not existed:  # an error or an interrupt part-way leaves no half-written dataset behind
+            shutil.rmtree(target, ignore_errors=True)
+        raise
     finally:
         env.close()
-    dataset.storage.update_episode_metadata(
-        {"task": tasks[int(episode["task_index"][0])], "episode_index": int(episode["episode_index"][0])}
-        for episode in selected
-    )
-    dataset.storage.update_metadata(
-        {METADATA_KEY: {"features": features, "fps": int(info["fps"]), "collection": collection}}
-    )
     return len(selected)
 
 
