@@ -8,6 +8,7 @@ tests/ on PYTHONPATH.
 
 from __future__ import annotations
 
+import os
 import signal
 import time
 
@@ -37,9 +38,11 @@ class FakeArticulatedEnv(gym.Env):
     ):
         self.max_steps = max_steps
         self.step_sleep = step_sleep  # lets a test signal a subprocess in the middle of an episode
-        # in the middle of this episode (0-based): raise, or send SIGTERM to this process
+        # in the middle of this episode (0-based): raise, or send SIGTERM to the process that built
+        # the env (the collector; its one-worker episodes then run in a forked look-ahead child)
         self.fail_in_episode = fail_in_episode
         self.sigterm_in_episode = sigterm_in_episode
+        self.collector_pid = os.getpid()
         self.episodes_started = 0
         self.observation_space = gym.spaces.Box(
             np.tile(FRAME_LOW, (HISTORY, 1)), np.tile(FRAME_HIGH, (HISTORY, 1)), dtype=np.float32
@@ -86,7 +89,7 @@ class FakeArticulatedEnv(gym.Env):
         if midway and self.episodes_started - 1 == self.fail_in_episode:
             raise RuntimeError("fake env failure")
         if midway and self.episodes_started - 1 == self.sigterm_in_episode:
-            signal.raise_signal(signal.SIGTERM)
+            os.kill(self.collector_pid, signal.SIGTERM)
         if self.step_sleep:
             time.sleep(self.step_sleep)
         self.force = max(0.0, self.force + self.force_deltas[int(action["force"])])

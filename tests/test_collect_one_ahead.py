@@ -1,43 +1,53 @@
-"""The collector's look-ahead: episodes come in order, errors reach the writer, the producer runs at
-most one episode ahead of the writer, and leaving the loop stops it and closes the source."""
+"""The collector's look-ahead, in a thread and in a forked process: episodes come in order, errors
+reach the writer, the producer runs at most one episode ahead of the writer, and leaving the loop
+stops it."""
 
 from __future__ import annotations
 
+import multiprocessing as mp
+import os
+import signal
 import threading
 import time
 
 import pytest
 
-from swrl_rlpd.collect.collector import _OneAhead
+from swrl_rlpd.collect.collector import _one_ahead
+from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
+from swrl_rlpd.executor import LocalExecutor
+
+FORMS = [OneAheadThread, OneAheadProcess]
 
 
-def test_order_and_at_most_one_ahead():
-    started = []
+@pytest.mark.parametrize("form", FORMS)
+def test_order_and_at_most_one_ahead(form):
+    started = mp.get_context("fork").Value("i", -1)  # shared with a forked producer
 
     def source():
         for i in range(6):
-            started.append(i)
+            started.value = i
             yield i
 
     taken = []
-    with _OneAhead(source()) as ahead:
+    with form(source()) as ahead:
         for item in ahead:
             time.sleep(0.05)  # the writer is slow: the producer must not run further ahead
-            assert max(started) <= item + 1
+            assert started.value <= item + 1
             taken.append(item)
     assert taken == list(range(6))
 
 
-def test_an_error_in_the_source_reaches_the_writer():
+@pytest.mark.parametrize("form", FORMS)
+def test_an_error_in_the_source_reaches_the_writer(form):
     def source():
         yield 0
         raise RuntimeError("worker died")
 
-    with pytest.raises(RuntimeError, match="worker died"), _OneAhead(source()) as ahead:
+    with pytest.raises(RuntimeError, match="worker died"), form(source()) as ahead:
         list(ahead)
 
 
-def test_leaving_early_stops_the_producer_and_closes_the_source():
+def test_leaving_early_stops_the_thread_and_closes_the_source():
     closed = threading.Event()
 
     def source():
@@ -47,9 +57,48 @@ def test_leaving_early_stops_the_producer_and_closes_the_source():
         finally:
             closed.set()
 
-    with _OneAhead(source()) as ahead:
+    with OneAheadThread(source()) as ahead:
         for item in ahead:
             if item == 2:
                 break
     assert closed.wait(5.0)
     assert not ahead._thread.is_alive()
+
+
+def test_leaving_early_or_a_dead_child_stops_the_process():
+    def endless():
+        i = 0
+        while True:
+            yield i
+            i += 1
+
+    with OneAheadProcess(endless()) as ahead:
+        for item in ahead:
+            if item == 2:
+                break
+    assert not ahead._process.is_alive()
+
+    def dies():
+        yield 0
+        os._exit(3)  # the child vanishes without a word, as a crash would
+
+    with pytest.raises(RuntimeError, match="episode process stopped unexpectedly \\(exit code 3\\)"):
+        with OneAheadProcess(dies()) as ahead:
+            list(ahead)
+
+
+def test_the_child_ignores_sigint_and_sigterm_the_writer_decides():
+    def source():
+        for i in range(3):
+            if i == 1:  # as Ctrl-C or a scheduler's SIGTERM reaches the whole process group
+                os.kill(os.getpid(), signal.SIGINT)
+                os.kill(os.getpid(), signal.SIGTERM)
+            yield i
+
+    with OneAheadProcess(source()) as ahead:
+        assert list(ahead) == [0, 1, 2]
+
+
+def test_the_collector_runs_one_local_worker_ahead_in_a_process():
+    assert _one_ahead(LocalExecutor(1), 1) is OneAheadProcess
+    assert _one_ahead(LocalExecutor(2), 2) is OneAheadThread

@@ -3,7 +3,8 @@
 Episodes run on an executor (swrl_rlpd/executor.py: W local processes, one env each, or this
 process when W is 1; or Ray tasks across a cluster); one writer (this process) is the only one that
 touches the dataset, and appends every finished episode to it in seed order. The episodes are taken one
-ahead in a thread, so the next one runs while the last one is written. A worker only ever
+ahead (collect/look_ahead.py: in a child process when W is 1, else in a thread), so the next one
+runs while the last one is written. A worker only ever
 hands over a whole episode, so a worker that dies mid-episode (its task rerun by Ray) costs
 nothing: the episode is run again from its seed and written once.
 
@@ -16,10 +17,8 @@ the seed sequence instead of repeating it.
 from __future__ import annotations
 
 import contextlib
-import queue
 import shutil
 import signal
-import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import numpy as np
 from tqdm import tqdm
 
 import swrl_rlpd
+from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
 from swrl_rlpd.executor import BackendConfig, open_executor
@@ -147,11 +147,6 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
     return episode
 
 
-# how long an exiting collection waits for the look-ahead thread to finish its episode (a whole
-# episode takes well under a second; a remote one that hangs is left to its daemon thread)
-_AHEAD_JOIN_S = 10.0
-
-
 # --- workers: one env and one policy each, built once per worker process ----------------------
 def _make_worker(env_id: str, env_kwargs: dict, policy_factory) -> tuple:
     env = gym.make(env_id, **env_kwargs)
@@ -163,55 +158,10 @@ def _worker_episode(worker: tuple, seed: int) -> dict[str, np.ndarray]:
     return run_episode(env, policy, seed)
 
 
-class _OneAhead:
-    """Iterates `episodes` one episode ahead in a thread of its own, so that the next episode runs
-    while this thread writes the last one (the C++ controller's step releases the GIL). Measured
-    with `bench dataset` on 2 cores it gains nothing yet: collection runs at the env's and the
-    writer's rates one after the other (README, Benchmarks). The order is unchanged, and no finished episode waits
-    unwritten behind another (a signal during a write still keeps every finished episode). On exit
-    the thread stops after the episode it is in and closes `episodes` (dropping the ones in flight)."""
-
-    def __init__(self, episodes):
-        self._slot: queue.Queue = queue.Queue(maxsize=1)
-        self._taken = threading.Semaphore(0)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._fill, args=(episodes,), name="collect-ahead", daemon=True)
-        self._thread.start()
-
-    def _hand_over(self, item) -> bool:
-        """Put `item` in the slot and wait until the writer takes it (False: the writer stopped)."""
-        self._slot.put(item)  # never blocks: the writer took the last one
-        while not self._taken.acquire(timeout=0.1):
-            if self._stop.is_set():
-                return False
-        return True
-
-    def _fill(self, episodes) -> None:
-        with contextlib.closing(episodes):
-            try:
-                for episode in episodes:
-                    if not self._hand_over(("episode", episode)):
-                        return
-                self._hand_over(("end", None))
-            except BaseException as err:  # handed to the writer, which stops the collection
-                self._hand_over(("error", err))
-
-    def __iter__(self):
-        while True:
-            kind, value = self._slot.get()
-            self._taken.release()  # the next episode starts now, while this one is written
-            if kind == "end":
-                return
-            if kind == "error":
-                raise value
-            yield value
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join(timeout=_AHEAD_JOIN_S)
+def _one_ahead(executor, workers: int):
+    """The look-ahead for where the episodes run: a child process when they would run in this one
+    (the local executor with one worker), else a thread that waits for the workers' results."""
+    return OneAheadProcess if executor.backend == "local" and workers == 1 else OneAheadThread
 
 
 def _check_resume_features(root: Path, existing: dict, expected: dict) -> None:
@@ -298,8 +248,10 @@ def collect_episodes(
             open_executor(backend, config.workers) as executor,
             _SignalGuard() as guard,
             # stopped on any exit: the episodes still in flight are dropped
-            _OneAhead(executor.map(_worker_episode, seeds, setup=_make_worker,
-                                   setup_args=(config.env, env_kwargs, policy_factory))) as episodes,
+            _one_ahead(executor, config.workers)(
+                executor.map(_worker_episode, seeds, setup=_make_worker,
+                             setup_args=(config.env, env_kwargs, policy_factory))
+            ) as episodes,
         ):
             for episode in episodes:
                 with guard.deferred():  # a signal now waits until the episode is on disk
