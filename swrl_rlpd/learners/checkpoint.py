@@ -6,7 +6,8 @@
 - `replay_<name>.safetensors` each replay buffer's filled rows, oldest first (data only: nothing in a
   run folder is ever unpickled, so a planted pickle cannot run); only what was filled is stored;
 - `manifest.json`, written last, lists every file with its size: a folder whose files do not match
-  it is torn and refused by name.
+  it is torn and refused by name. `evaluation_copy` writes a checkpoint without the replay buffers
+  (what results/ ships), with a manifest of its own.
 
 The folder is written next to its final place and renamed over it, so a crash while saving leaves
 the previous checkpoint intact (a crash between the two renames leaves it as `<name>.old`, which
@@ -77,6 +78,23 @@ def save_checkpoint(
     tmp.rename(directory)
     shutil.rmtree(old, ignore_errors=True)
     return directory
+
+
+def evaluation_copy(source: str | Path, target: str | Path) -> Path:
+    """A copy of the checkpoint `source` without its replay buffers (a few MB instead of hundreds),
+    with a manifest of what it holds, so that it loads for evaluation; a run cannot resume from it.
+    This is how checkpoints are shipped in results/."""
+    source = checkpoint_dir(source)
+    check_complete(source)
+    target = Path(target)
+    if target.exists():
+        raise FileExistsError(f"{target} exists: choose a new folder for the evaluation copy")
+    target.mkdir(parents=True)
+    for name in (WEIGHTS, CONFIG, STATE):
+        shutil.copy2(source / name, target / name)
+    (target / MANIFEST).write_text(json.dumps({f: (target / f).stat().st_size for f in (CONFIG, WEIGHTS, STATE)},
+                                              indent=1) + "\n")
+    return target
 
 
 def _fsync_tree(folder: Path) -> None:
