@@ -6,6 +6,9 @@ one update = critic + actor + temperature steps and the polyak update, the batch
 library's own replay buffer. Rounds alternate between the learners (the machine is shared, so each
 figure is the best round). `lstm_updates_per_s` is ours with the LSTM(256) window features.
 sb3-contrib comes with the `bench` extra; without it only our figures are reported.
+`compiled_updates_per_s` (not with --quick) is ours with both losses under `torch.compile` (the
+default inductor mode; `compile_s` is the one-off compile time, not counted), to show whether
+compiling pays on this CPU.
 
 The FLOP bound: `flops_per_update` is counted by torch's FlopCounterMode over one of our updates
 (every matmul, forward and backward); `matmul_gflops` is this core's best rate on the update's
@@ -47,7 +50,7 @@ def _random_transitions(obs_shape: tuple[int, ...], n: int, gen: torch.Generator
     )
 
 
-def _ours(features: str):
+def _ours(features: str, compiled: bool = False):
     obs_shape = (HISTORY, FRAME_SIZE) if features == "lstm" else (HISTORY * FRAME_SIZE,)
     obs_space = gym.spaces.Box(-1.0, 1.0, obs_shape, dtype=np.float32)
     action_space = gym.spaces.Box(-1.0, 1.0, (N_ACTIONS,), dtype=np.float32)
@@ -56,6 +59,9 @@ def _ours(features: str):
         actor_hidden=HIDDEN, critic_hidden=HIDDEN, features=features, lstm_hidden=256,
     )
     agent = TQCAgent(obs_space, action_space, config, "cpu")
+    if compiled:  # the two losses traced whole (no graph breaks); backward through AOTAutograd
+        agent.loss.critic_loss = torch.compile(agent.loss.critic_loss)
+        agent.loss.actor_loss = torch.compile(agent.loss.actor_loss)
     buffer = online_buffer(FILL)
     buffer.extend(_random_transitions(obs_shape, FILL, torch.Generator().manual_seed(0)))
     replay = MixedReplay(buffer, None, ratio=0.0)
@@ -148,6 +154,12 @@ def _measure(quick: bool) -> dict:
     sb3 = _sb3()
     if sb3 is not None:
         learners["sb3_updates_per_s"] = sb3
+    compile_s = None
+    if not quick:
+        learners["compiled_updates_per_s"] = _ours("mlp", compiled=True)[0]
+        start = time.perf_counter()
+        learners["compiled_updates_per_s"](3)  # compiles here, outside the timed rounds
+        compile_s = time.perf_counter() - start
     for step in learners.values():
         step(3)  # warm-up: lazy storage, allocator, first-call overheads
     best = {k: 0.0 for k in learners}
@@ -161,6 +173,8 @@ def _measure(quick: bool) -> dict:
     bound = gflops * 1e9 / flops
     result.update(flops_per_update=flops, matmul_gflops=gflops, flop_bound_updates_per_s=bound,
                   flop_bound_fraction=best["updates_per_s"] / bound)
+    if compile_s is not None:
+        result.update(compile_s=compile_s, compiled_speedup=best["compiled_updates_per_s"] / best["updates_per_s"])
     if sb3 is None:
         result["sb3"] = "sb3-contrib not installed (pip install 'swrl-rlpd[bench]'): ours only"
     else:
