@@ -2,9 +2,10 @@
 
 1. Manual demonstrations: the shipped `datasets/handwheel_manual` (collected into the demo folder
    when it is missing);
-2. SwRL training on the handwheel valve (the best CPU variant, preset `cpu-bc`: the cpu preset plus
-   behaviour cloning on the S_K actor; 1:1 offline Manual data; the two policies in parallel
-   threads), briefly;
+2. SwRL training on the handwheel valve (the best CPU variant, preset `cpu-dagger`: behaviour
+   cloning of the S_K actor toward the Manual rule on every row, of the S_R actor on the
+   demonstrations, the S_R rotations clamped at 0.1 rad; 1:1 offline Manual data; the two policies
+   in parallel threads), briefly;
 3. evaluation of SwRL and Manual on the same few cases, in parallel workers;
 4. the report (Table I beside the paper's, plots, a snapshot).
 
@@ -36,7 +37,7 @@ class DemoConfig:
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
     dataset: str = dataclasses.field(default=str(SHIPPED_ROOT / "handwheel_manual"), metadata={"help": "Manual LeRobot dataset"})
     collect_episodes: int = dataclasses.field(default=4, metadata={"help": "episodes to collect if the dataset is missing"})
-    preset: str = dataclasses.field(default="cpu-bc", metadata={"help": "SwRL preset (see `train swrl --help`)"})
+    preset: str = dataclasses.field(default="cpu-dagger", metadata={"help": "SwRL preset (see `train swrl --help`)"})
     seed: int = 0
 
 
