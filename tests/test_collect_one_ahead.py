@@ -7,6 +7,8 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 
@@ -97,6 +99,39 @@ def test_the_child_ignores_sigint_and_sigterm_the_writer_decides():
 
     with OneAheadProcess(source()) as ahead:
         assert list(ahead) == [0, 1, 2]
+
+
+def test_the_child_exits_when_the_writer_is_killed(tmp_path):
+    """SIGKILL of the collector (no cleanup runs) must not leave its look-ahead child behind."""
+    script = tmp_path / "writer.py"
+    script.write_text(
+        "import sys, time\n"
+        "from swrl_rlpd.collect.look_ahead import OneAheadProcess\n"
+        "def endless():\n"
+        "    i = 0\n"
+        "    while True:\n"
+        "        yield i\n"
+        "        i += 1\n"
+        "ahead = OneAheadProcess(endless()).__enter__()\n"
+        "print(ahead._process.pid, flush=True)\n"
+        "time.sleep(60)\n"  # holds the first episode without taking it
+    )
+    writer = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    child = int(writer.stdout.readline())
+    writer.kill()
+    writer.wait()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and _alive(child):
+        time.sleep(0.1)
+    assert not _alive(child)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"  # a zombie has exited (its reaper is init)
+    except FileNotFoundError:
+        return False
 
 
 def test_the_collector_runs_one_local_worker_ahead_in_a_process():

@@ -74,8 +74,11 @@ class OneAheadThread:
         self._thread.join(timeout=_JOIN_S)
 
 
-def _produce(episodes, conn) -> None:
+def _produce(episodes, conn, writer_end) -> None:
     """The child's loop: send an episode, wait until the writer takes it, run the next."""
+    # fork copied the writer's end of the pipe too; holding it would keep this child from ever
+    # seeing the writer go (no EOF, no broken pipe) and leave it orphaned after a SIGKILL
+    writer_end.close()
     # a signal to the whole process group (Ctrl-C, a scheduler's SIGTERM) is the writer's to act on:
     # it finalizes the finished episodes and then kills this child
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -100,7 +103,8 @@ class OneAheadProcess:
     def __init__(self, episodes):
         context = mp.get_context("fork")  # the child takes the built env and policy as they are
         self._conn, child = context.Pipe()
-        self._process = context.Process(target=_produce, args=(episodes, child), name="collect-ahead", daemon=True)
+        self._process = context.Process(target=_produce, args=(episodes, child, self._conn), name="collect-ahead",
+                                        daemon=True)
         self._process.start()
         child.close()
 
