@@ -69,8 +69,7 @@ def save_checkpoint(
     for name, rows in (replay or {}).items():
         flat = {} if rows is None else rows.flatten_keys(".").to_dict()
         save_file({k: v.cpu().contiguous() for k, v in flat.items()}, tmp / f"{REPLAY_PREFIX}{name}.safetensors")
-    files = sorted(p.name for p in tmp.iterdir())
-    (tmp / MANIFEST).write_text(json.dumps({f: (tmp / f).stat().st_size for f in files}, indent=1) + "\n")
+    _write_manifest(tmp, sorted(p.name for p in tmp.iterdir()))
     _fsync_tree(tmp)
     shutil.rmtree(old, ignore_errors=True)
     if directory.exists():
@@ -92,9 +91,12 @@ def evaluation_copy(source: str | Path, target: str | Path) -> Path:
     target.mkdir(parents=True)
     for name in (WEIGHTS, CONFIG, STATE):
         shutil.copy2(source / name, target / name)
-    (target / MANIFEST).write_text(json.dumps({f: (target / f).stat().st_size for f in (CONFIG, WEIGHTS, STATE)},
-                                              indent=1) + "\n")
+    _write_manifest(target, [CONFIG, WEIGHTS, STATE])
     return target
+
+
+def _write_manifest(folder: Path, files: list[str]) -> None:
+    (folder / MANIFEST).write_text(json.dumps({f: (folder / f).stat().st_size for f in files}, indent=1) + "\n")
 
 
 def _fsync_tree(folder: Path) -> None:

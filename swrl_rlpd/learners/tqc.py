@@ -196,15 +196,14 @@ class _TQCBase(nn.Module):
             return 1.0
         return q.detach().abs().mean().clamp_min(1e-6)
 
-    def _cloned_rows(self, td: TensorDict) -> Optional[tuple[torch.Tensor, torch.Tensor]]:
+    def _cloned_rows(self, td: TensorDict) -> Optional[tuple[torch.Tensor | slice, torch.Tensor]]:
         """(row mask, target actions of those rows) when the BC term applies, else None: the
         offline rows and their demonstrated actions, or (`bc_rows="all"`) every row and its
         stored expert action."""
         if self.config.bc_weight <= 0:
             return None
         if self.config.bc_rows == "all":
-            target = td[schema.TD_EXPERT_ACTION]
-            return torch.ones(target.shape[0], dtype=torch.bool, device=target.device), target
+            return slice(None), td[schema.TD_EXPERT_ACTION]  # every row, without copying the batch
         if schema.TD_OFFLINE not in td.keys():
             return None
         mask = td[schema.TD_OFFLINE].reshape(-1)
