@@ -10,6 +10,14 @@ sequential), `sim_fraction` (share of the loop's time in `env.step`), `learn_fra
 updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient
 update of each policy, batch sampling included; wall time, so parallel updates count once),
 `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
+
+Why the speedup stops where it does: after the sequential run each policy's update alone is timed
+on its own replay (`sk_ms_per_update`, `sr_ms_per_update`; one thread, nothing beside it), and `parallel_bound` is
+what running the two learners side by side can give when the env loop waits for the slower one,
+with no contention between them: (rest + K + R) / (rest + max(K, R)) per round, K and R the two
+policies' updates of a round, `rest` the round's acting, simulation and bookkeeping.
+`contention` is the parallel run's learning time per round over max(K, R): 1 when the two learners
+do not slow each other down (memory bandwidth, the GIL in threads).
 """
 
 from __future__ import annotations
@@ -32,12 +40,32 @@ def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict,
         return trainer.train(), trainer
 
 
+def _ms_per_update(trainer, name: str, n: int) -> float:
+    """One policy's update alone, on batches of its own replay (drawn as the loop draws them)."""
+    import time
+
+    agent, replay = trainer.agents[name], trainer.replays[name]
+    batches = [replay.gather(replay.draw(agent.config.batch_size, chunks=agent.config.utd)) for _ in range(n + 2)]
+    for batch in batches[:2]:  # warm-up
+        agent.update(batch)
+    t = time.perf_counter()
+    for batch in batches[2:]:
+        agent.update(batch)
+    return 1000 * (time.perf_counter() - t) / n
+
+
 def run(quick: bool = False) -> dict:
     steps = 1_000 if quick else 3_000
-    sequential, _ = _measure(steps, parallel=False)
+    sequential, sequential_trainer = _measure(steps, parallel=False)
+    policy_ms = {n: _ms_per_update(sequential_trainer, n, 20 if quick else 60) for n in sequential_trainer.names}
     processes, _ = _measure(steps, parallel=True, backend="process")
     summary, trainer = _measure(steps, parallel=True)
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
+    rounds = {key: max(t.updates[t.names[0]] // t.updates_per_round, 1)
+              for key, t in (("sequential", sequential_trainer), ("parallel", trainer))}
+    round_ms = {n: ms * trainer.updates_per_round for n, ms in policy_ms.items()}
+    rest_ms = 1000 * (sequential["wall_s"] - sequential["learn_s"]) / rounds["sequential"]
+    slower_ms = max(round_ms.values())
     return {
         "preset": trainer.run.preset,
         "env_steps": summary["env_steps"],
@@ -54,4 +82,7 @@ def run(quick: bool = False) -> dict:
         "ms_per_update_pair": 1000 * summary["learn_s"] / max(trainer.updates["sk"], 1),
         "sequential_ms_per_update_pair": 1000 * sequential["learn_s"] / max(sequential["updates"]["sk"], 1),
         "hours_per_100k_steps": 100_000 / summary["env_steps_per_s"] / 3600,
+        **{f"{n}_ms_per_update": ms for n, ms in policy_ms.items()},
+        "parallel_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + slower_ms),
+        "contention": 1000 * summary["learn_s"] / rounds["parallel"] / slower_ms,
     }
