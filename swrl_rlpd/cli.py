@@ -7,6 +7,8 @@ import argparse
 import importlib
 import sys
 
+from swrl_rlpd.interrupts import terminate_as_interrupt
+
 # sub-command -> module that defines `register(subparsers)`; imported lazily to keep --help fast.
 COMMANDS = {
     "collect": "swrl_rlpd.collect.cli",
@@ -39,7 +41,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        # SIGTERM (kill, a scheduler) stops a command as Ctrl-C does: its worker pools are ended and
+        # a training run saves, instead of the process dying with its workers orphaned
+        with terminate_as_interrupt():
+            return int(args.func(args) or 0)
     except (ValueError, FileNotFoundError, FileExistsError, FloatingPointError, ConnectionError) as err:
         print(f"swrl-rlpd {args.command}: error: {err}", file=sys.stderr)
         return 2

@@ -22,18 +22,21 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import ctypes
 import dataclasses
 import functools
 import multiprocessing as mp
 import os
 import secrets
 import signal
+import sys
 import tempfile
 from pathlib import Path
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 BACKENDS = ("local", "ray")
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 RAY_INSTALL = "pip install 'ray>=2.9,<3'  (in the project's test extra: pip install -e '.[test]')"
 
 
@@ -68,8 +71,19 @@ class BackendConfig:
 _state: dict[str, Any] = {}
 
 
-def _init_local_worker(setup: Callable | None, setup_args: tuple) -> None:
+def _die_with(parent_pid: int) -> None:
+    """SIGTERM this worker when its parent dies, SIGKILL included (Linux `prctl(PR_SET_PDEATHSIG)`):
+    otherwise an orphaned worker would go on training into a run folder that a resumed command
+    writes too, or wait forever on its task queue. A trainer takes the SIGTERM as Ctrl-C and saves."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent_pid:  # the parent died before the prctl took hold
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def _init_local_worker(parent_pid: int, setup: Callable | None, setup_args: tuple) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides when to stop, then ends the pool
+    _die_with(parent_pid)
     _state["value"] = setup(*setup_args) if setup else None
 
 
@@ -109,7 +123,7 @@ class LocalExecutor:
     def _pool_map(self, task, items, setup, setup_args, ordered, fresh_process) -> Iterator:
         # spawn: every worker builds its own MuJoCo env and torch state instead of inheriting ours
         pool = mp.get_context("spawn").Pool(
-            min(self.workers, len(items)), initializer=_init_local_worker, initargs=(setup, setup_args),
+            min(self.workers, len(items)), initializer=_init_local_worker, initargs=(os.getpid(), setup, setup_args),
             maxtasksperchild=1 if fresh_process else None,
         )
         try:

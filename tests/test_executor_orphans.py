@@ -1,0 +1,92 @@
+"""A stopped command leaves no worker behind: SIGTERM ends `swrl-rlpd` as Ctrl-C does (its pools
+are ended, a trainer saves), and a local pool's workers die with their parent even when it is
+SIGKILLed (found when a killed `compare` left three training workers running)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie is dead; its parent (here: init, after the kill) has not reaped it yet
+    stat = Path(f"/proc/{pid}/stat")
+    return not (stat.exists() and stat.read_text().split(") ")[-1].startswith("Z"))
+
+
+def _wait_for(predicate, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.2)
+    return predicate()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_pool_workers_die_with_a_killed_parent(tmp_path):
+    script = textwrap.dedent(f"""
+        import os, sys, time
+        sys.path.insert(0, {str(ROOT)!r})
+        from swrl_rlpd.executor import open_executor
+
+        def task(_state, item):
+            open({str(tmp_path)!r} + f"/worker_{{item}}", "w").write(str(os.getpid()))
+            time.sleep(120)
+
+        if __name__ == "__main__":
+            with open_executor(None, 2) as executor:
+                list(executor.map(task, [0, 1], ordered=False, fresh_process=True))
+    """)
+    (tmp_path / "parent.py").write_text(script)
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "parent.py")], cwd=tmp_path)
+    try:
+        files = [tmp_path / "worker_0", tmp_path / "worker_1"]
+        assert _wait_for(lambda: all(f.exists() and f.read_text() for f in files), 120), "workers did not start"
+        workers = [int(f.read_text()) for f in files]
+        assert all(_alive(pid) for pid in workers)
+    finally:
+        parent.kill()
+        parent.wait()
+    assert _wait_for(lambda: not any(_alive(pid) for pid in workers), 30), \
+        f"workers {[p for p in workers if _alive(p)]} outlived their SIGKILLed parent"
+
+
+def test_sigterm_stops_a_command_as_ctrl_c_does(tmp_path):
+    # the bench command's handler replaced by one that blocks, so the signal lands mid-command
+    script = textwrap.dedent(f"""
+        import sys, time
+        sys.path.insert(0, {str(ROOT)!r})
+        import swrl_rlpd.bench.cli as bench_cli
+        from swrl_rlpd.cli import main
+
+        def blocking(_args):
+            open({str(tmp_path)!r} + "/started", "w").write("1")
+            time.sleep(120)
+
+        bench_cli._run = blocking
+        sys.exit(main(["bench", "controller"]))
+    """)
+    (tmp_path / "command.py").write_text(script)
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "command.py")], stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: (tmp_path / "started").exists(), 120), "the command did not start"
+        proc.send_signal(signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr  # not -15: the command ended through its own cleanup
+    assert "interrupted (stopped by SIGTERM)" in stderr
