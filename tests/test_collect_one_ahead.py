@@ -14,6 +14,7 @@ import time
 
 import pytest
 
+from process_state import alive
 from swrl_rlpd.collect.collector import _one_ahead
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.executor import LocalExecutor
@@ -121,17 +122,9 @@ def test_the_child_exits_when_the_writer_is_killed(tmp_path):
     writer.kill()
     writer.wait()
     deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and _alive(child):
+    while time.monotonic() < deadline and alive(child):
         time.sleep(0.1)
-    assert not _alive(child)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split(") ")[1][0] != "Z"  # a zombie has exited (its reaper is init)
-    except FileNotFoundError:
-        return False
+    assert not alive(child)
 
 
 def test_the_collector_runs_one_local_worker_ahead_in_a_process():

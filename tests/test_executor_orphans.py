@@ -4,7 +4,6 @@ SIGKILLed (found when a killed `compare` left three training workers running).""
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -12,19 +11,9 @@ import textwrap
 import time
 from pathlib import Path
 
-import pytest
+from process_state import alive
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # a zombie is dead; its parent (here: init, after the kill) has not reaped it yet
-    stat = Path(f"/proc/{pid}/stat")
-    return not (stat.exists() and stat.read_text().split(") ")[-1].startswith("Z"))
 
 
 def _wait_for(predicate, timeout: float) -> bool:
@@ -36,7 +25,6 @@ def _wait_for(predicate, timeout: float) -> bool:
     return predicate()
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_pool_workers_die_with_a_killed_parent(tmp_path):
     script = textwrap.dedent(f"""
         import os, sys, time
@@ -57,12 +45,12 @@ def test_pool_workers_die_with_a_killed_parent(tmp_path):
         files = [tmp_path / "worker_0", tmp_path / "worker_1"]
         assert _wait_for(lambda: all(f.exists() and f.read_text() for f in files), 120), "workers did not start"
         workers = [int(f.read_text()) for f in files]
-        assert all(_alive(pid) for pid in workers)
+        assert all(alive(pid) for pid in workers)
     finally:
         parent.kill()
         parent.wait()
-    assert _wait_for(lambda: not any(_alive(pid) for pid in workers), 30), \
-        f"workers {[p for p in workers if _alive(p)]} outlived their SIGKILLed parent"
+    assert _wait_for(lambda: not any(alive(pid) for pid in workers), 30), \
+        f"workers {[p for p in workers if alive(p)]} outlived their SIGKILLed parent"
 
 
 def test_sigterm_stops_a_command_as_ctrl_c_does(tmp_path):

@@ -23,6 +23,7 @@ do not slow each other down (memory bandwidth, the GIL in threads).
 from __future__ import annotations
 
 import tempfile
+import time
 from pathlib import Path
 
 
@@ -42,8 +43,6 @@ def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict,
 
 def _ms_per_update(trainer, name: str, n: int) -> float:
     """One policy's update alone, on batches of its own replay (drawn as the loop draws them)."""
-    import time
-
     agent, replay = trainer.agents[name], trainer.replays[name]
     batches = [replay.gather(replay.draw(agent.config.batch_size, chunks=agent.config.utd)) for _ in range(n + 2)]
     for batch in batches[:2]:  # warm-up
