@@ -5,9 +5,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from swrl_rlpd.interrupts import terminate_as_interrupt
+
+# TorchRL logs each buffer it allocates at INFO, on stdout: that broke `--json` output (bench, report)
+# and filled the logs of long runs. Read when torchrl is first imported, here and in every worker
+# process this one starts; a user's own RL_LOGGING_LEVEL wins.
+os.environ.setdefault("RL_LOGGING_LEVEL", "WARNING")
 
 # sub-command -> module that defines `register(subparsers)`; imported lazily to keep --help fast.
 COMMANDS = {
