@@ -329,3 +329,41 @@ def test_bc_normalise_q_makes_the_actor_gradient_independent_of_the_reward_scale
 
     assert torch.allclose(actor_grad(True, 1.0), actor_grad(True, 100.0), rtol=1e-4, atol=1e-7)
     assert not torch.allclose(actor_grad(False, 1.0), actor_grad(False, 100.0), rtol=1e-2, atol=1e-6)
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_targets_are_ascending_so_the_loss_may_skip_its_sort(discrete):
+    """critic_loss passes target_sorted=True: that holds only while every target row is ascending
+    (random networks, negative and terminal rewards included) and gives the sorted loss exactly."""
+    torch.manual_seed(0)
+    space = gym.spaces.Discrete(4) if discrete else gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    config = TQCConfig(n_critics=3, n_quantiles=7, drop_per_critic=2, actor_hidden=(16,), critic_hidden=(16,))
+    agent = TQCAgent(gym.spaces.Box(-1.0, 1.0, (5,), dtype=np.float32), space, config)
+    n = 64
+    action = torch.randint(0, 4, (n, 1)) if discrete else torch.rand(n, 2) * 2 - 1
+    td = _offline_batch(n, 5, action, torch.zeros(n, dtype=torch.bool))
+    td["next", "reward"] = torch.randn(n, 1) * 10
+    td["next", "terminated"] = torch.rand(n, 1) < 0.3
+    target = agent.loss.target(td)
+    assert (target.diff(dim=-1) >= 0).all()
+    obs = td["observation"]
+    quantiles = agent.loss.critic(obs) if discrete else agent.loss.critic(obs, action)
+    quantiles = quantiles[..., 0, :] if discrete else quantiles
+    assert torch.equal(quantile_huber_loss(quantiles, target, target_sorted=True), quantile_huber_loss(quantiles, target))
+
+
+def test_critic_first_layer_on_split_blocks_matches_the_concatenation():
+    """QuantileCritic multiplies features and action by their own column blocks of the first
+    layer; its output and its parameter gradients are those of the layer on [features, action]."""
+    from swrl_rlpd.learners.networks import FlattenFeatures, QuantileCritic
+
+    torch.manual_seed(0)
+    critic = QuantileCritic(FlattenFeatures((4, 3)), 3, 5, (16, 16), layer_norm=True, action_dim=2)
+    obs, action = torch.randn(32, 4, 3), torch.rand(32, 2)
+    ours = critic(obs, action)
+    reference = critic.heads(torch.cat([critic.features(obs), action], -1))
+    torch.testing.assert_close(ours, reference)
+    grads = torch.autograd.grad(ours.square().sum(), list(critic.parameters()))
+    ref_grads = torch.autograd.grad(reference.square().sum(), list(critic.parameters()))
+    for g, r in zip(grads, ref_grads):
+        torch.testing.assert_close(g, r)

@@ -107,7 +107,9 @@ class TQCConfig:
 BC_ROWS = ("offline", "all")
 
 
-def quantile_huber_loss(quantiles: torch.Tensor, target: torch.Tensor, kappa: float = 1.0) -> torch.Tensor:
+def quantile_huber_loss(
+    quantiles: torch.Tensor, target: torch.Tensor, kappa: float = 1.0, target_sorted: bool = False
+) -> torch.Tensor:
     """Mean quantile Huber loss of `quantiles` [..., B, M] (at tau_i = (i + 0.5) / M) against the
     target atoms [B, A] (no gradient), every quantile against every atom:
     mean over i, j of |tau_i - 1{t_j < q_i}| * huber_kappa(t_j - q_i) / kappa.
@@ -118,11 +120,14 @@ def quantile_huber_loss(quantiles: torch.Tensor, target: torch.Tensor, kappa: fl
     (d < -kappa, -kappa <= d < 0, 0 <= d <= kappa, d > kappa), where the loss is linear or quadratic
     in t, so count, sum t and sum t^2 over each range (found by `searchsorted`) give it exactly in
     O(M log A) per quantile set. float64 keeps sum t^2 - 2 q sum t + n q^2 free of cancellation.
-    Autograd differentiates the closed form with respect to the quantiles."""
+    Autograd differentiates the closed form with respect to the quantiles. `target_sorted` says
+    the atoms are ascending in every row already (TQC's targets are), which skips the sort."""
     m = quantiles.shape[-1]
     *lead, b, _ = quantiles.shape
     n_sets = math.prod(lead)
-    atoms = target.detach().to(torch.float64).sort(dim=-1).values  # [B, A]
+    atoms = target.detach().to(torch.float64)  # [B, A]
+    if not target_sorted:
+        atoms = atoms.sort(dim=-1).values
     n_atoms = atoms.shape[-1]
     q = quantiles.to(torch.float64).movedim(-2, 0).reshape(b, n_sets * m)  # [B, sets*M]
     tau = ((torch.arange(m, device=q.device, dtype=q.dtype) + 0.5) / m).repeat(n_sets)
@@ -214,7 +219,9 @@ class TQCLoss(_TQCBase):
     """Continuous TQC: actions in [-1, 1]^d."""
 
     def target(self, td: TensorDict) -> torch.Tensor:
-        """The truncated target atoms [B, N*(M-d)] (no gradient)."""
+        """The truncated target atoms [B, N*(M-d)], ascending in each row (no gradient): the pooled
+        atoms come sorted, and r + gamma * not_done * (atom - alpha * log pi) keeps their order,
+        rounding included (each operation is monotone in the atom)."""
         _, _, reward, not_done, next_obs = self._unpack(td)
         with torch.no_grad():
             next_action, next_log_prob = self.actor.sample(next_obs, self.generator)
@@ -223,7 +230,7 @@ class TQCLoss(_TQCBase):
 
     def critic_loss(self, td: TensorDict) -> torch.Tensor:
         obs, action, *_ = self._unpack(td)
-        return quantile_huber_loss(self.critic(obs, action), self.target(td))
+        return quantile_huber_loss(self.critic(obs, action), self.target(td), target_sorted=True)
 
     def actor_loss(self, td: TensorDict) -> TensorDict:
         obs = td[self.config.obs_key]
@@ -246,6 +253,7 @@ class DiscreteTQCLoss(_TQCBase):
     expectation over pi(a'|s') of the truncated pooled atoms of Z(s', a') minus alpha log pi(a'|s')."""
 
     def target(self, td: TensorDict) -> torch.Tensor:
+        """Ascending in each row, as the continuous target: a pi-weighted sum of ascending rows."""
         _, _, reward, not_done, next_obs = self._unpack(td)
         with torch.no_grad():
             log_pi = torch.log_softmax(self.actor(next_obs), dim=-1)  # [B, K]
@@ -258,7 +266,7 @@ class DiscreteTQCLoss(_TQCBase):
         obs, action, *_ = self._unpack(td)
         z = self.critic(obs)  # [N, B, K, M]
         index = action.reshape(1, -1, 1, 1).long().expand(z.shape[0], -1, 1, z.shape[-1])
-        return quantile_huber_loss(z.gather(2, index).squeeze(2), self.target(td))
+        return quantile_huber_loss(z.gather(2, index).squeeze(2), self.target(td), target_sorted=True)
 
     def actor_loss(self, td: TensorDict) -> TensorDict:
         obs = td[self.config.obs_key]
