@@ -18,13 +18,23 @@ with no contention between them: (rest + K + R) / (rest + max(K, R)) per round, 
 policies' updates of a round, `rest` the round's acting, simulation and bookkeeping.
 `contention` is the parallel run's learning time per round over max(K, R): 1 when the two learners
 do not slow each other down (memory bandwidth, the GIL in threads).
+
+What the machine itself allows: the same two update loops again, each in a forked process of its
+own, started together (`concurrent_sk_ms_per_update`, `concurrent_sr_ms_per_update`): no GIL, no
+pipe, no env loop, nothing shared but the hardware. `machine_contention` is the slower of them
+over max(K, R) and `machine_bound` is `parallel_bound` with those concurrent times: the speedup no
+two-learner design can pass on this machine, since any of them runs at least these two loops side
+by side.
 """
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import tempfile
 import time
 from pathlib import Path
+
+import torch
 
 
 def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict, object]:
@@ -41,22 +51,45 @@ def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict,
         return trainer.train(), trainer
 
 
-def _ms_per_update(trainer, name: str, n: int) -> float:
-    """One policy's update alone, on batches of its own replay (drawn as the loop draws them)."""
+def _ms_per_update(trainer, name: str, n: int, start=None) -> float:
+    """One policy's update, on batches of its own replay (drawn as the loop draws them); timed
+    after `start.wait()` when a barrier is given."""
     agent, replay = trainer.agents[name], trainer.replays[name]
     batches = [replay.gather(replay.draw(agent.config.batch_size, chunks=agent.config.utd)) for _ in range(n + 2)]
     for batch in batches[:2]:  # warm-up
         agent.update(batch)
+    if start is not None:
+        start.wait()
     t = time.perf_counter()
     for batch in batches[2:]:
         agent.update(batch)
     return 1000 * (time.perf_counter() - t) / n
 
 
+def _timed_in_child(trainer, name: str, n: int, start, results) -> None:
+    torch.set_num_threads(trainer.run.torch_threads)
+    results.put((name, _ms_per_update(trainer, name, n, start)))
+
+
+def _concurrent_ms_per_update(trainer, n: int) -> dict[str, float]:
+    """Every policy's update loop in a forked process of its own, all timed from one barrier."""
+    ctx = mp.get_context("fork")  # each child starts from this trainer's agents and replays
+    start, results = ctx.Barrier(len(trainer.names)), ctx.Queue()
+    children = [ctx.Process(target=_timed_in_child, args=(trainer, name, n, start, results)) for name in trainer.names]
+    for child in children:
+        child.start()
+    timed = dict(results.get(timeout=600) for _ in children)
+    for child in children:
+        child.join()
+    return timed
+
+
 def run(quick: bool = False) -> dict:
     steps = 1_000 if quick else 3_000
     sequential, sequential_trainer = _measure(steps, parallel=False)
-    policy_ms = {n: _ms_per_update(sequential_trainer, n, 20 if quick else 60) for n in sequential_trainer.names}
+    n_timed = 20 if quick else 60
+    policy_ms = {n: _ms_per_update(sequential_trainer, n, n_timed) for n in sequential_trainer.names}
+    concurrent_ms = _concurrent_ms_per_update(sequential_trainer, n_timed)
     processes, _ = _measure(steps, parallel=True, backend="process")
     summary, trainer = _measure(steps, parallel=True)
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
@@ -65,6 +98,7 @@ def run(quick: bool = False) -> dict:
     round_ms = {n: ms * trainer.updates_per_round for n, ms in policy_ms.items()}
     rest_ms = 1000 * (sequential["wall_s"] - sequential["learn_s"]) / rounds["sequential"]
     slower_ms = max(round_ms.values())
+    concurrent_slower_ms = max(concurrent_ms.values()) * trainer.updates_per_round
     return {
         "preset": trainer.run.preset,
         "env_steps": summary["env_steps"],
@@ -84,4 +118,7 @@ def run(quick: bool = False) -> dict:
         **{f"{n}_ms_per_update": ms for n, ms in policy_ms.items()},
         "parallel_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + slower_ms),
         "contention": 1000 * summary["learn_s"] / rounds["parallel"] / slower_ms,
+        **{f"concurrent_{n}_ms_per_update": ms for n, ms in concurrent_ms.items()},
+        "machine_contention": concurrent_slower_ms / slower_ms,
+        "machine_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + concurrent_slower_ms),
     }
