@@ -10,6 +10,10 @@ sb3-contrib comes with the `bench` extra; without it only our figures are report
 default inductor mode; `compile_s` is the one-off compile time, not counted), to show whether
 compiling pays on this CPU.
 
+`threads2_*` (not with --quick): ours and sb3-contrib's MLP learner again with 2 torch threads
+each (the machine's two cores), measured the same way, and their ratio `threads2_speedup`: the
+same configuration on the whole machine instead of one core.
+
 The FLOP bound: `flops_per_update` is counted by torch's FlopCounterMode over one of our updates
 (every matmul, forward and backward); `matmul_gflops` is this core's best rate on the update's
 dominant product (the 5-member [256 x 256] x [256 x 256] batched matmul of the critics), measured in
@@ -179,4 +183,28 @@ def _measure(quick: bool) -> dict:
         result["sb3"] = "sb3-contrib not installed (pip install 'swrl-rlpd[bench]'): ours only"
     else:
         result["speedup"] = best["updates_per_s"] / best["sb3_updates_per_s"]
+    if not quick:
+        result.update(_on_two_threads(n, rounds))
     return result
+
+
+def _on_two_threads(n: int, rounds: int) -> dict:
+    """Ours and sb3-contrib's MLP learners with 2 torch threads each, best of alternating rounds."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        learners = {"threads2_updates_per_s": _ours("mlp")[0]}
+        sb3 = _sb3()
+        if sb3 is not None:
+            learners["threads2_sb3_updates_per_s"] = sb3
+        for step in learners.values():
+            step(3)
+        best = {k: 0.0 for k in learners}
+        for _ in range(rounds):
+            for key, step in learners.items():
+                best[key] = max(best[key], _rate(step, n))
+    finally:
+        torch.set_num_threads(threads)
+    if sb3 is not None:
+        best["threads2_speedup"] = best["threads2_updates_per_s"] / best["threads2_sb3_updates_per_s"]
+    return best
