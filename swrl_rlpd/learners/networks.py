@@ -156,7 +156,14 @@ class TanhGaussianActor(nn.Module):
     def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """A reparameterised sample and its log-probability [B] (tanh correction included); the
         noise comes from `generator` (default: torch's global one)."""
-        mean, log_std = self(obs)
+        return self.sample_from(*self(obs), generator)
+
+    @staticmethod
+    def sample_from(
+        mean: torch.Tensor, log_std: torch.Tensor, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """`sample` from the outputs of a forward pass already made (the actor loss reuses its
+        mean for the behaviour-cloning term instead of running the actor again)."""
         noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
         u = mean + log_std.exp() * noise
         # log(1 - tanh(u)^2) written in a numerically stable form

@@ -234,13 +234,14 @@ class TQCLoss(_TQCBase):
 
     def actor_loss(self, td: TensorDict) -> TensorDict:
         obs = td[self.config.obs_key]
-        action, log_prob = self.actor.sample(obs, self.generator)
+        mean, log_std = self.actor(obs)
+        action, log_prob = self.actor.sample_from(mean, log_std, self.generator)
         q = self._critic_frozen(obs, action).mean(dim=(0, -1))
         cloned = self._cloned_rows(td)
         loss = (self.alpha * log_prob - q).mean() / self._rl_scale(q, cloned)
         if cloned is not None:
-            rows, demo = cloned
-            loss = loss + self.config.bc_weight * (self.actor.deterministic(obs[rows]) - demo).square().sum(-1).mean()
+            rows, demo = cloned  # the deterministic action tanh(mean), from the same forward pass
+            loss = loss + self.config.bc_weight * (torch.tanh(mean[rows]) - demo).square().sum(-1).mean()
         return TensorDict(
             loss_actor=loss,
             loss_alpha=-(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean(),
