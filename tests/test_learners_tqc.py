@@ -351,19 +351,3 @@ def test_targets_are_ascending_so_the_loss_may_skip_its_sort(discrete):
     quantiles = quantiles[..., 0, :] if discrete else quantiles
     assert torch.equal(quantile_huber_loss(quantiles, target, target_sorted=True), quantile_huber_loss(quantiles, target))
 
-
-def test_critic_first_layer_on_split_blocks_matches_the_concatenation():
-    """QuantileCritic multiplies features and action by their own column blocks of the first
-    layer; its output and its parameter gradients are those of the layer on [features, action]."""
-    from swrl_rlpd.learners.networks import FlattenFeatures, QuantileCritic
-
-    torch.manual_seed(0)
-    critic = QuantileCritic(FlattenFeatures((4, 3)), 3, 5, (16, 16), layer_norm=True, action_dim=2)
-    obs, action = torch.randn(32, 4, 3), torch.rand(32, 2)
-    ours = critic(obs, action)
-    reference = critic.heads(torch.cat([critic.features(obs), action], -1))
-    torch.testing.assert_close(ours, reference)
-    grads = torch.autograd.grad(ours.square().sum(), list(critic.parameters()))
-    ref_grads = torch.autograd.grad(reference.square().sum(), list(critic.parameters()))
-    for g, r in zip(grads, ref_grads):
-        torch.testing.assert_close(g, r)

@@ -214,22 +214,13 @@ class QuantileCritic(nn.Module):
         self.heads = ensemble_mlp(n_critics, features.out_dim + action_dim, tuple(hidden), out, layer_norm)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor | None = None) -> torch.Tensor:
+        # one product over [features, action]: splitting the first layer into a features block and
+        # an action block saves the actor loss 8 % of the FLOPs, but measured no faster (bench learner
+        # 17.9 against 18.3 updates/s on 2026-12-17), so the simpler form stays
         x = self.features(obs)
-        if action is None:
-            z = self.heads(x)
-        else:
-            z = self.heads[1:](self._first_layer(x, action))
+        if action is not None:
+            x = torch.cat([x, action], dim=-1)
+        z = self.heads(x)
         if self.n_actions:
             z = z.unflatten(-1, (self.n_actions, self.n_quantiles))
         return z
-
-    def _first_layer(self, features: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """The first layer on [features, action] as two products over the two column blocks of its
-        weight, not one over their concatenation: the actor loss differentiates Q with respect to
-        the action only, and through a concatenation autograd also forms the gradient of every
-        feature column (8 % of a TQC update's FLOPs with 270 flattened inputs)."""
-        layer = self.heads[0]
-        n, f = layer.weight.shape[0], features.shape[-1]
-        if features.dim() == 2:
-            features, action = features.expand(n, *features.shape), action.expand(n, *action.shape)
-        return torch.baddbmm(torch.baddbmm(layer.bias, features, layer.weight[:, :f]), action, layer.weight[:, f:])
