@@ -140,6 +140,18 @@ def _rate(step, n: int) -> float:
     return n / (time.perf_counter() - t0)
 
 
+def _best_rates(learners: dict, n: int, rounds: int) -> dict[str, float]:
+    """Each learner's best rate over `rounds` rounds of `n` steps, the learners taking turns in
+    every round (the machine is shared), after a warm-up (lazy storage, allocator, first calls)."""
+    for step in learners.values():
+        step(3)
+    best = {k: 0.0 for k in learners}
+    for _ in range(rounds):
+        for key, step in learners.items():
+            best[key] = max(best[key], _rate(step, n))
+    return best
+
+
 def run(quick: bool = False) -> dict:
     """Both learners on 1 torch thread (see train_tqc.THREADS_HELP: the machine is shared)."""
     threads = torch.get_num_threads()
@@ -164,12 +176,7 @@ def _measure(quick: bool) -> dict:
         start = time.perf_counter()
         learners["compiled_updates_per_s"](3)  # compiles here, outside the timed rounds
         compile_s = time.perf_counter() - start
-    for step in learners.values():
-        step(3)  # warm-up: lazy storage, allocator, first-call overheads
-    best = {k: 0.0 for k in learners}
-    for _ in range(rounds):
-        for key, step in learners.items():
-            best[key] = max(best[key], _rate(step, n))
+    best = _best_rates(learners, n, rounds)
     result: dict = {"batch": BATCH, "critics": f"{N_CRITICS}x{N_QUANTILES} [256, 256]", "torch_threads": torch.get_num_threads()}
     flops = count_flops()
     gflops = best.pop("matmul_units_per_s") * matmul_flops_per_unit / 1e9
@@ -197,12 +204,7 @@ def _on_two_threads(n: int, rounds: int) -> dict:
         sb3 = _sb3()
         if sb3 is not None:
             learners["threads2_sb3_updates_per_s"] = sb3
-        for step in learners.values():
-            step(3)
-        best = {k: 0.0 for k in learners}
-        for _ in range(rounds):
-            for key, step in learners.items():
-                best[key] = max(best[key], _rate(step, n))
+        best = _best_rates(learners, n, rounds)
     finally:
         torch.set_num_threads(threads)
     if sb3 is not None:
