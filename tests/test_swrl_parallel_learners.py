@@ -84,3 +84,28 @@ def test_a_killed_learner_process_is_reported_keeps_the_checkpoint_and_resumes(t
     assert (out / "checkpoint" / "model.safetensors").read_bytes() == saved
     resumed = _trainer(out, True, steps=60, resume=True)
     assert resumed.train()["env_steps"] == 60 and resumed.updates["sk"] == resumed.updates["sr"] > 0
+
+
+def test_acting_while_learning_gives_the_same_weights_with_every_backend_and_stores_every_step(tmp_path):
+    """The env steps of the next round run during a round, acting with the actors of the round
+    before: the same run whichever backend learns (so acting never reads weights in flight), not
+    the run of the default loop, and every transition stepped meanwhile reaches the buffers."""
+    runs = {}
+    for parallel, backend in ((False, "thread"), (True, "thread"), (True, "process")):
+        t = _trainer(tmp_path / f"{parallel}{backend}", parallel, steps=61, backend=backend, act_while_learning=True)
+        t.train()
+        runs[parallel, backend] = t
+    default = _trainer(tmp_path / "default", False, steps=61)
+    default.train()
+    seq = runs[False, "thread"]
+    for t in runs.values():
+        assert t.updates == {"sk": 42, "sr": 42}  # the round started at step 60 ends before the run does
+        assert len(t.buffers["sk"]) == len(t.buffers["sr"]) == 61  # step 61, stepped during it, is stored
+        assert all(a._acting_actor is None for a in t.agents.values())  # evaluation acts with the last weights
+        for name in ("sk", "sr"):
+            a, b = seq.agents[name].state_dict(), t.agents[name].state_dict()
+            assert all(torch.equal(a[k], b[k]) for k in a), name
+        rows = lambda tr: tr.buffers["sr"].storage[:61]  # noqa: E731
+        assert torch.equal(rows(seq)["action_redundant"], rows(t)["action_redundant"])
+    a, b = seq.agents["sr"].state_dict(), default.agents["sr"].state_dict()
+    assert not all(torch.equal(a[k], b[k]) for k in a)

@@ -1,12 +1,16 @@
 """`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
-handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured three times side
-by side: the two policies' updates in a thread each (the default), in a learner process each, and
-one after the other.
+handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured side by side
+in one run: the two policies' updates in a thread each (the default), in a learner process each,
+both again with `act_while_learning`, and one after the other.
 
 Keys (of the thread run unless prefixed): `train_env_steps_per_s` (env steps per wall second of
-the training loop, updates included), `sequential_env_steps_per_s`, `process_env_steps_per_s`,
-`parallel_speedup` (threads over sequential), `process_speedup` (learner processes over
-sequential), `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
+the training loop, updates included), `sequential_env_steps_per_s` (the mean of a sequential run
+first and another last, since the machine's pace drifts; `sequential_drift` is the last over the
+first), `process_env_steps_per_s`, `overlap_thread_env_steps_per_s` and
+`overlap_process_env_steps_per_s` (`act_while_learning`: the env steps of the next round run while
+the learners update), `parallel_speedup` (threads over sequential), `process_speedup` (learner
+processes over sequential), `overlap_thread_speedup`, `overlap_process_speedup`,
+`sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
 updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient
 update of each policy, batch sampling included; wall time, so parallel updates count once),
 `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
@@ -37,7 +41,7 @@ from pathlib import Path
 import torch
 
 
-def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict, object]:
+def _measure(steps: int, parallel: bool, backend: str = "thread", **run) -> tuple[dict, object]:
     from swrl_rlpd.learners.presets import agent_config_for
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
@@ -45,7 +49,7 @@ def _measure(steps: int, parallel: bool, backend: str = "thread") -> tuple[dict,
         config = SwRLConfig(
             steps=steps, out=str(Path(tmp) / "run"),  # the valve default: the shipped Manual data, 1:1
             learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True, parallel_learners=parallel,
-            learner_backend=backend,
+            learner_backend=backend, **run,
         )
         trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))
         return trainer.train(), trainer
@@ -90,8 +94,12 @@ def run(quick: bool = False) -> dict:
     n_timed = 20 if quick else 60
     policy_ms = {n: _ms_per_update(sequential_trainer, n, n_timed) for n in sequential_trainer.names}
     concurrent_ms = _concurrent_ms_per_update(sequential_trainer, n_timed)
-    processes, _ = _measure(steps, parallel=True, backend="process")
     summary, trainer = _measure(steps, parallel=True)
+    processes, _ = _measure(steps, parallel=True, backend="process")
+    overlapped = {backend: _measure(steps, parallel=True, backend=backend, act_while_learning=True)[0]
+                  for backend in ("thread", "process")}
+    sequential_again, _ = _measure(steps, parallel=False)  # the machine's pace drifts: the baseline brackets the rest
+    sequential_rate = (sequential["env_steps_per_s"] + sequential_again["env_steps_per_s"]) / 2
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
     rounds = {key: max(t.updates[t.names[0]] // t.updates_per_round, 1)
               for key, t in (("sequential", sequential_trainer), ("parallel", trainer))}
@@ -105,10 +113,13 @@ def run(quick: bool = False) -> dict:
         "update_every": trainer.update_every,
         "updates_per_round": trainer.updates_per_round,
         "train_env_steps_per_s": summary["env_steps_per_s"],
-        "sequential_env_steps_per_s": sequential["env_steps_per_s"],
+        "sequential_env_steps_per_s": sequential_rate,
+        "sequential_drift": sequential_again["env_steps_per_s"] / sequential["env_steps_per_s"],
         "process_env_steps_per_s": processes["env_steps_per_s"],
-        "parallel_speedup": summary["env_steps_per_s"] / sequential["env_steps_per_s"],
-        "process_speedup": processes["env_steps_per_s"] / sequential["env_steps_per_s"],
+        **{f"overlap_{b}_env_steps_per_s": o["env_steps_per_s"] for b, o in overlapped.items()},
+        "parallel_speedup": summary["env_steps_per_s"] / sequential_rate,
+        "process_speedup": processes["env_steps_per_s"] / sequential_rate,
+        **{f"overlap_{b}_speedup": o["env_steps_per_s"] / sequential_rate for b, o in overlapped.items()},
         "sim_fraction": summary["sim_fraction"],
         "learn_fraction": summary["learn_s"] / busy,
         "act_fraction": summary["act_s"] / busy,

@@ -8,7 +8,9 @@ process is forked from the trainer, so it starts with the trainer's agent exactl
 weights, and it reads the transitions the trainer keeps writing. The trainer draws every batch's
 indices (`MixedReplay.draw`), in the order the sequential loop draws them, and sends only those
 down a pipe; the process gathers the rows itself. The trainer waits for the round to end before it
-acts again, so nothing reads weights that are being written. The optimizer and generator states
+acts again, so nothing reads weights that are being written (with `act_while_learning` it acts
+meanwhile with its own copy of each actor, refreshed between rounds, and holds the new transitions
+back until the round ends, so the storage a learner reads stays as drawn). The optimizer and generator states
 live in the process and come back for a checkpoint (`pull_state`). The weights are therefore those
 of the sequential loop, bit for bit.
 

@@ -9,7 +9,9 @@ off-policy loop shares in offpolicy.py:
   every `update_every` steps each gets `updates_per_round` updates, the two policies in parallel
   (`parallel_learners`, default): in a thread each (`learner_backend="thread"`, the default: it
   measures faster here, README benchmarks) or a learner process each (learner_process.py); either
-  way the same weights as one after the other.
+  way the same weights as one after the other. With `act_while_learning` the env steps on through
+  the next `update_every` steps while a round runs, acting with copies of the actors from before
+  it (one round stale): other weights than the default loop's, the same with every backend.
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
   [force, redundant] with reward R_SK + R_SR (the force bins: swrl_policy.py).
 - `swrl-sr`: the S_R policy alone, the force from the Manual rule (policies/manual.py).
@@ -179,6 +181,12 @@ class SwRLConfig:
         metadata={"help": "parallel learners in 'process'es (one per policy; threads instead on a GPU or inside a "
                   "multiprocessing pool's worker) or 'thread's (the GIL serialises their Python halves)"},
     )
+    act_while_learning: bool = dataclasses.field(
+        default=False,
+        metadata={"help": "step the env through the next update_every steps while the learners run a round, "
+                  "acting with the actors as they were before it (one round stale; bench train measures the "
+                  "gain); not the weights of the default loop, but the same ones with every backend"},
+    )
     resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
     quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
 
@@ -242,6 +250,9 @@ class SwRLTrainer:
             self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
         self._learners = None  # parallel_learners: a thread pool made in train(), or a LearnerProcess per policy
+        self._round = None  # the update round in flight (act_while_learning) and its learners' handles
+        self._held: list[TensorDict] = []  # transitions stepped meanwhile: stored when the round ends
+        self._round_done: dict[str, dict] = {}  # its policies that have finished
         self.n_force = int(self.env.action_space["force"].n)
         # policies cloned toward the Manual rule on every row store its choice in each transition
         self.expert_labelled = tuple(n for n in self.names if self.agents[n].config.bc_rows == "all")
@@ -338,6 +349,9 @@ class SwRLTrainer:
         return self.policy.act(obs)
 
     def add(self, td: TensorDict) -> None:
+        if self._round is not None:  # learner processes may be reading the storage: it stays as drawn
+            self._held.append(td)
+            return
         for n in self.names:
             self.buffers[n].add(td.select(*self.keys[n]))
 
@@ -351,11 +365,16 @@ class SwRLTrainer:
         self.agents[name].fit_obs_norm(frames)
 
     def update_round(self) -> dict[str, float]:
-        """`updates_per_round` updates of every policy. The batches are drawn here, in the order
-        the sequential loop draws them; each policy's updates then run in its own thread or process
-        (with `parallel_learners`) or one policy after the other. An update reads only its batch and
-        its own agent (its noise from the agent's generator), so every way gives the same weights.
-        Learner processes get the drawn indices and gather the rows themselves."""
+        """`updates_per_round` updates of every policy, waited for. The batches are drawn here, in
+        the order the sequential loop draws them; each policy's updates then run in its own thread or
+        process (with `parallel_learners`) or one policy after the other. An update reads only its
+        batch and its own agent (its noise from the agent's generator), so every way gives the same
+        weights. Learner processes get the drawn indices and gather the rows themselves."""
+        self.submit_round()
+        return self.finish_round()
+
+    def submit_round(self) -> None:
+        """Start an update round (`update_round` without the wait)."""
         processes = isinstance(self._learners, dict)
         batches: dict[str, list] = {n: [] for n in self.names}
         for _ in range(self.updates_per_round):
@@ -377,12 +396,29 @@ class SwRLTrainer:
         if isinstance(self._learners, dict):  # learner processes
             for n in self.names:
                 self._learners[n].submit(batches[n])
-            results = {n: self._learners[n].result() for n in self.names}  # a death or an exception surfaces here
+            self._round = {n: self._learners[n].result for n in self.names}
         elif self._learners is not None:
-            futures = {n: self._learners.submit(learn, n) for n in self.names}
-            results = {n: f.result() for n, f in futures.items()}  # a learner's exception surfaces here
-        else:
-            results = {n: learn(n) for n in self.names}
+            self._round = {n: self._learners.submit(learn, n).result for n in self.names}
+        else:  # one policy after the other, now
+            done = {n: learn(n) for n in self.names}
+            self._round = {n: (lambda n=n: done[n]) for n in self.names}
+
+    def finish_round(self) -> dict[str, float]:
+        """Wait for the round in flight (a learner's death or exception surfaces here), then store
+        the transitions stepped meanwhile; {} when none is in flight."""
+        if self._round is None:
+            return {}
+        for n in list(self._round):  # an interrupt between two waits leaves only the other to wait for
+            try:
+                self._round_done[n] = self._round[n]()
+            except Exception:  # the learner failed or died: the run stops, without this round
+                self._round, self._round_done, self._held = None, {}, []
+                raise
+            del self._round[n]
+        results, self._round, self._round_done = self._round_done, None, {}
+        held, self._held = self._held, []
+        for td in held:
+            self.add(td)
         out: dict[str, float] = {}
         for n, m in results.items():
             self.updates[n] += self.updates_per_round
@@ -450,7 +486,8 @@ class SwRLTrainer:
         t0 = time.monotonic()
         wall = lambda: prior_wall + time.monotonic() - t0  # noqa: E731
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
-        if run.parallel_learners and len(self.names) > 1:
+        # a single policy (vanilla, swrl-sr, swrl-sk) gains from a learner of its own only beside the env steps
+        if run.parallel_learners and (len(self.names) > 1 or run.act_while_learning):
             threads = run.torch_threads
             # a daemonic process (a multiprocessing pool's worker) may not fork children: threads there
             if run.learner_backend == "process" and self.device.type == "cpu" and not mp.current_process().daemon:
@@ -463,6 +500,8 @@ class SwRLTrainer:
             if self.step % run.checkpoint_every:  # not just written by the loop
                 self.save(wall())
 
+        for agent in self.agents.values():
+            agent.act_with_snapshot(run.act_while_learning)
         try:
             with saving_on_exit(save_at_exit):  # Ctrl-C and SIGTERM save too; a failure keeps the last one
                 try:
@@ -470,6 +509,8 @@ class SwRLTrainer:
                 finally:
                     self._stop_learners()
         finally:
+            for agent in self.agents.values():
+                agent.act_with_snapshot(False)  # whoever acts with the trained agents next gets its last weights
             bar.close()
             log_file.close()
             self.env.close()
@@ -480,6 +521,10 @@ class SwRLTrainer:
     def _stop_learners(self) -> None:
         """An update in flight finishes before the save; learner processes hand their state over
         first (when they still can: after a death the run stops without saving)."""
+        try:
+            self.finish_round()  # so that the transitions stepped meanwhile are saved too
+        except (LearnerDied, RuntimeError):
+            pass  # reported already, by the loop's own wait
         learners, self._learners = self._learners, None
         if isinstance(learners, dict):
             for learner in learners.values():
@@ -509,7 +554,13 @@ class SwRLTrainer:
             ret_sr += float(info["reward_sr"])
             length += 1
             if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
-                losses = self.update_round()
+                if run.act_while_learning:  # the next update_every steps run during this round
+                    losses = self.finish_round() or losses
+                    for agent in self.agents.values():
+                        agent.sync_snapshot()
+                    self.submit_round()
+                else:
+                    losses = self.update_round()
                 bad = sorted(k for k, v in losses.items() if not math.isfinite(v))
                 if bad:
                     raise FloatingPointError(
@@ -539,6 +590,7 @@ class SwRLTrainer:
                 obs = next_obs
             if self.step % run.checkpoint_every == 0:
                 with signals_deferred():
+                    losses = self.finish_round() or losses  # a checkpoint holds no round in flight
                     self.save(wall())
             bar.update(1)
 

@@ -370,6 +370,7 @@ class TQCAgent:
             "critic": torch.optim.Adam(self.loss.critic.parameters(), **adam),
             "alpha": torch.optim.Adam([self.loss.log_alpha], **adam),
         }
+        self._acting_actor: nn.Module | None = None  # act_with_snapshot
 
     def fit_obs_norm(self, frames: torch.Tensor) -> None:
         """Fit the input statistics of every network (actor, critic, target) on `frames`
@@ -380,15 +381,26 @@ class TQCAgent:
                 module.fit(frames, self.config.obs_norm_min_std)
 
     # acting -----------------------------------------------------------------------------------
+    def act_with_snapshot(self, on: bool) -> None:
+        """Act with a private copy of the actor, refreshed by `sync_snapshot`, instead of the live
+        one that learners running meanwhile write (SwRL's `act_while_learning`); off: the live one."""
+        self._acting_actor = copy.deepcopy(self.loss.actor) if on else None
+
+    @torch.no_grad()
+    def sync_snapshot(self) -> None:
+        for mine, live in zip(self._acting_actor.state_dict().values(), self.loss.actor.state_dict().values()):
+            mine.copy_(live)
+
     @torch.no_grad()
     def act(self, obs, deterministic: bool = False):
         x = torch.as_tensor(np.asarray(obs), dtype=torch.float32, device=self.device).unsqueeze(0)
+        actor = self.loss.actor if self._acting_actor is None else self._acting_actor
         if self.discrete:
-            logits = self.loss.actor(x)[0]
+            logits = actor(x)[0]
             if deterministic:
                 return int(logits.argmax())
             return int(torch.multinomial(torch.softmax(logits, -1), 1))
-        a = self.loss.actor.deterministic(x) if deterministic else self.loss.actor.sample(x)[0]
+        a = actor.deterministic(x) if deterministic else actor.sample(x)[0]
         a = a[0].cpu()
         env_action = self.low + (a + 1.0) * 0.5 * (self.high - self.low)
         return env_action.numpy().reshape(self.action_space.shape)
