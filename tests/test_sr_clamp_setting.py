@@ -14,6 +14,7 @@ from tiny_agent import TINY
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.envs.subspaces import ROTATION
 from swrl_rlpd.eval.evaluate import PolicySpec, _make_worker, policy_env_kwargs
 from swrl_rlpd.learners.checkpoint import CONFIG
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for, env_settings_for
@@ -68,3 +69,28 @@ def test_evaluation_acts_through_the_checkpoints_clamp(tmp_path):
     assert "env" not in json.loads((SHIPPED / "checkpoint" / CONFIG).read_text())
     assert policy_env_kwargs(old, {}) == {}
     assert _make_worker(old, {})[0].unwrapped.config.max_rot_offset == DEFAULT_CLAMP
+
+
+def test_rotation_only_preset_holds_the_door_translation_and_leaves_the_valves_as_cpu_dagger(tmp_path):
+    door = SwRLConfig(env="swrl_rlpd/Door-v0", steps=3, learning_starts=1_000, out=str(tmp_path / "door"), quiet=True,
+                      preset="cpu-dagger-rot")
+    trainer = SwRLTrainer("swrl", door, agent_config_for("cpu-dagger-rot", **TINY))
+    env = trainer.env
+    assert env.unwrapped.config.max_trans_offset == 0.0
+    assert env.unwrapped.config.max_rot_offset == PRESETS["cpu-dagger"]["env"]["max_rot_offset"]
+    assert trainer.full_config()["env"]["max_trans_offset"] == 0.0
+    def offsets_after_full_s_r_acceleration(env):  # the door's first S_R component is its translation
+        env.reset(seed=0)
+        for _ in range(30):
+            env.step({"force": 1, "redundant": np.ones(env.action_space["redundant"].shape, np.float32)})
+        return np.abs(env.unwrapped.planner.offset)
+
+    held = offsets_after_full_s_r_acceleration(env)
+    assert held[0] == 0.0 and held[1:].min() > 0.02  # the translation held, the rotations free
+    free = offsets_after_full_s_r_acceleration(gym.make("swrl_rlpd/Door-v0", config=EnvConfig(max_rot_offset=0.1)))
+    assert free[0] > 0.004  # cpu-dagger's door slides along the hinge
+    # the valves' S_R holds no translation: their task is cpu-dagger's
+    valve = dict(env_settings_for(_run(tmp_path, "v", preset="cpu-dagger-rot")))
+    assert valve.pop("max_trans_offset") == 0.0 and valve == env_settings_for(_run(tmp_path, "w", preset="cpu-dagger"))
+    for valve_env in (ENV, "swrl_rlpd/LeverValve-v0"):
+        assert min(gym.make(valve_env).unwrapped.subspaces.redundant) >= ROTATION

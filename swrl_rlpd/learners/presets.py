@@ -17,6 +17,10 @@
   checkpoints.
 - `cpu-dagger`: `cpu-td3bc-tight` with the S_K policy cloned toward the Manual rule's choice on
   every row of its batches (online ones too, DAgger-style), not only on the demonstrations.
+- `cpu-dagger-rot`: `cpu-dagger` with the S_R translation offset clamped at 0 (a task variant,
+  `EnvConfig.max_trans_offset`): the S_R policy moves only the two free rotations. The valves' S_R
+  has no translation, so there it is `cpu-dagger`; on the door and the drawer it drops the
+  translation along the handle's bar axis.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -111,6 +115,10 @@ PRESETS["cpu-dagger"] = {
     "policies": {**PRESETS["cpu-td3bc-tight"]["policies"],
                  "sk": {**PRESETS["cpu-td3bc-tight"]["policies"]["sk"], "bc_rows": "all"}},
 }
+# The named task variant for the door (issue: the force policy): `cpu-dagger`'s door S_R policy slid
+# the grasp along the hinge axis (its translation, up to 0.1 m) and stalled the door in 4 of the 10
+# paper cases, 0.2-18.8 deg against Manual's 43-45 (results/table1_cpu_dagger_100k_door_drawer/).
+PRESETS["cpu-dagger-rot"] = {**PRESETS["cpu-dagger"], "env": {**PRESETS["cpu-dagger"]["env"], "max_trans_offset": 0.0}}
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows")
 
