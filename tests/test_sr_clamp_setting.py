@@ -79,6 +79,7 @@ def test_rotation_only_preset_holds_the_door_translation_and_leaves_the_valves_a
     assert env.unwrapped.config.max_trans_offset == 0.0
     assert env.unwrapped.config.max_rot_offset == PRESETS["cpu-dagger"]["env"]["max_rot_offset"]
     assert trainer.full_config()["env"]["max_trans_offset"] == 0.0
+
     def offsets_after_full_s_r_acceleration(env):  # the door's first S_R component is its translation
         env.reset(seed=0)
         for _ in range(30):

@@ -386,10 +386,8 @@ class TQCAgent:
         one that learners running meanwhile write (SwRL's `act_while_learning`); off: the live one."""
         self._acting_actor = copy.deepcopy(self.loss.actor) if on else None
 
-    @torch.no_grad()
     def sync_snapshot(self) -> None:
-        for mine, live in zip(self._acting_actor.state_dict().values(), self.loss.actor.state_dict().values()):
-            mine.copy_(live)
+        self._acting_actor.load_state_dict(self.loss.actor.state_dict())  # in place: no new tensors
 
     @torch.no_grad()
     def act(self, obs, deterministic: bool = False):
