@@ -287,6 +287,32 @@ def test_bc_rows_all_clones_every_row_toward_its_expert_action(discrete):
                                              drop_per_critic=1, bc_rows="online"))
 
 
+def test_a_label_narrower_than_the_action_clones_its_dims_on_every_row_and_the_rest_on_offline_rows():
+    """The vanilla baseline's DAgger labels: the expert labels the force coordinate (dim 0) of every
+    row; the S_R dims keep their demonstrations on the offline rows and nothing on the online ones."""
+    obs_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    space = gym.spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+    n = 32
+    action, expert = torch.rand(n, 3) * 2 - 1, torch.rand(n, 1) * 2 - 1
+    offline = torch.arange(n) < n // 4
+    batch = _offline_batch(n, 4, action, offline)
+    batch[schema.TD_EXPERT_ACTION] = expert
+    losses = {}
+    for weight in (0.0, 2.0):
+        torch.manual_seed(0)
+        agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
+                                                     drop_per_critic=1, batch_size=n, bc_weight=weight, bc_rows="all"))
+        agent.use_generator(0)
+        losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"])
+    deterministic = agent.loss.actor.deterministic(batch["observation"])
+    force_every_row = (deterministic[:, :1] - expert).square().sum(-1).mean()
+    rest_offline = (deterministic[offline, 1:] - action[offline, 1:]).square().sum(-1).mean()
+    assert losses[2.0] - losses[0.0] == pytest.approx(2.0 * float(force_every_row + rest_offline), rel=1e-4)
+    assert float(rest_offline) > 1e-3  # the S_R part is there, and only the offline rows carry it
+    online_rest = (deterministic[~offline, 1:] - action[~offline, 1:]).square().sum(-1).mean()
+    assert abs(float(online_rest - rest_offline)) > 1e-3
+
+
 def test_obs_norm_fits_every_network_and_is_saved():
     obs_space = gym.spaces.Box(-10.0, 10.0, (10, 3), dtype=np.float32)
     agent = TQCAgent(obs_space, gym.spaces.Discrete(2), TQCConfig(features="lstm", lstm_hidden=4, actor_hidden=(4,),

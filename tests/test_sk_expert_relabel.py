@@ -40,7 +40,7 @@ def test_force_indices_agree_with_force_index_on_every_branch():
 
 
 def _trainer(tmp_path, name, trainer="swrl", **fields):
-    run = SwRLConfig(env=ENV, steps=40, learning_starts=1_000, out=str(tmp_path / name), quiet=True, **fields)
+    run = SwRLConfig(env=ENV, steps=40, out=str(tmp_path / name), quiet=True, **{"learning_starts": 1_000, **fields})
     return SwRLTrainer(trainer, run, agent_config_for(run.preset, **TINY))
 
 
@@ -73,5 +73,28 @@ def test_plain_presets_store_no_label_and_only_sk_may_clone_every_row(tmp_path, 
     assert schema.TD_EXPERT_ACTION in sk_only.keys["sk"]
     sr_all = {**PRESETS["cpu-dagger"], "policies": {"sr": {"bc_weight": 1.0, "bc_rows": "all"}}}
     monkeypatch.setitem(PRESETS, "sr-all", sr_all)
-    with pytest.raises(ValueError, match="only the S_K policy"):
+    with pytest.raises(ValueError, match="only the S_K policy and the vanilla baseline"):
         _trainer(tmp_path, "sr", preset="sr-all")
+
+
+def test_vanilla_bc_rows_all_labels_its_force_coordinate_with_the_rules_bin_centre(tmp_path):
+    """`--vanilla-bc-rows all` (equal baselines): the vanilla baseline stores the rule's choice as
+    the bin centre of its force coordinate on every online and offline row; by default it stores none."""
+    plain = _trainer(tmp_path, "plain", trainer="vanilla", preset="cpu-dagger")
+    assert plain.agents["vanilla"].config.bc_rows == "offline" and schema.TD_EXPERT_ACTION not in plain.keys["vanilla"]
+    trainer = _trainer(tmp_path, "labelled", trainer="vanilla", preset="cpu-dagger", vanilla_bc_rows="all",
+                       learning_starts=20)  # and its updates take the label in mixed batches
+    agent = trainer.agents["vanilla"].config
+    assert agent.bc_rows == "all" and agent.bc_weight == PRESETS["cpu-dagger"]["policies"]["sk"]["bc_weight"]
+    trainer.train()
+    assert trainer.updates["vanilla"] > 0
+    rows = trainer.buffers["vanilla"].storage[: len(trainer.buffers["vanilla"])]
+    rule = ManualPolicy(trainer.env)
+    n = trainer.n_force
+    centres = [-1.0 + (2 * rule.force_index(o[-1].numpy()) + 1) / n for o in rows[schema.TD_OBS]]
+    assert len(rows) == 40 and rows[schema.TD_EXPERT_ACTION].shape == (40, 1)
+    assert rows[schema.TD_EXPERT_ACTION][:, 0].tolist() == pytest.approx(centres)
+    # the label is the rule's, not the force coordinate the policy sampled
+    assert rows[schema.TD_EXPERT_ACTION][:, 0].tolist() != pytest.approx(rows[schema.TD_ACTION][:, 0].tolist())
+    stored = trainer.replays["vanilla"].offline.storage[:]
+    assert torch.allclose(stored[schema.TD_EXPERT_ACTION][:, 0], stored[schema.TD_ACTION][:, 0])

@@ -128,7 +128,7 @@ def policy_overrides(run) -> dict[str, dict]:
     flags given. The vanilla
     baseline's one continuous policy ("vanilla") gets the S_R policy's, so that it explores the S_R
     accelerations as SwRL's S_R policy does, and the S_K policy's behaviour-cloning weight (equal
-    baselines)."""
+    baselines); --vanilla-bc-rows sets its cloning rows."""
     out = {n: dict(v) for n, v in PRESETS[run.preset].get("policies", {}).items()}
     for name in ("sk", "sr"):
         for field in POLICY_FIELDS:
@@ -136,6 +136,8 @@ def policy_overrides(run) -> dict[str, dict]:
             if value is not None:
                 out.setdefault(name, {})[field] = value
     vanilla_fields = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
+    if getattr(run, "vanilla_bc_rows", None) is not None:
+        vanilla_fields["bc_rows"] = run.vanilla_bc_rows
     if vanilla_fields:
         out.setdefault("vanilla", vanilla_fields)
     return out

@@ -148,6 +148,12 @@ class SwRLConfig:
         metadata={"help": "rows of the S_K behaviour cloning: 'offline' (the demonstrations) or 'all' (every row, "
                   "toward the Manual rule's choice in its observation, DAgger-style; default from the preset)"},
     )
+    vanilla_bc_rows: Optional[str] = dataclasses.field(
+        default=None,
+        metadata={"help": "rows of the vanilla baseline's behaviour cloning: 'offline' (the demonstrations) or 'all' "
+                  "(its force coordinate also on every row, toward the Manual rule's choice, as --sk-bc-rows all "
+                  "labels S_K; its S_R accelerations stay cloned on the demonstrations only; default 'offline')"},
+    )
     sr_alive: Optional[str] = dataclasses.field(
         default=None,
         metadata={"help": "when R_SR is paid: 'always' (the paper) or 'progress' (only while the object "
@@ -256,9 +262,10 @@ class SwRLTrainer:
         self.n_force = int(self.env.action_space["force"].n)
         # policies cloned toward the Manual rule on every row store its choice in each transition
         self.expert_labelled = tuple(n for n in self.names if self.agents[n].config.bc_rows == "all")
-        if set(self.expert_labelled) - {"sk"}:
-            raise ValueError("bc_rows='all' clones toward the Manual force rule, which only the S_K policy acts in: "
-                             f"set it for sk only, not {sorted(set(self.expert_labelled) - {'sk'})}")
+        if set(self.expert_labelled) - {"sk", "vanilla"}:
+            raise ValueError("bc_rows='all' clones toward the Manual force rule, which only the S_K policy and the "
+                             "vanilla baseline's force coordinate act in: set it for sk or vanilla, not "
+                             f"{sorted(set(self.expert_labelled) - {'sk', 'vanilla'})}")
         self.expert = ManualPolicy(self.env) if self.expert_labelled else None
         self.keys = {n: buffer_keys(n) + ([schema.TD_EXPERT_ACTION] if n in self.expert_labelled else [])
                      for n in self.names}
@@ -313,7 +320,7 @@ class SwRLTrainer:
         )
         nxt[schema.TD_REWARD] = nxt[schema.TD_REWARD_SK] + nxt[schema.TD_REWARD_SR]
         if self.expert is not None:
-            data[schema.TD_EXPERT_ACTION] = self.expert.force_indices(data[schema.TD_OBS][:, -1])
+            data[schema.TD_EXPERT_ACTION] = self._expert_labels(data[schema.TD_OBS][:, -1])
         if "vanilla" in self.names:
             force = force_index_to_continuous(data[schema.TD_ACTION_FORCE], self.n_force).unsqueeze(-1)
             data[schema.TD_ACTION] = torch.cat([force, data[schema.TD_ACTION_REDUNDANT]], dim=-1)
@@ -333,9 +340,17 @@ class SwRLTrainer:
             schema.TD_ACTION: torch.cat([torch.tensor([force_u]), redundant]),
         }
         if self.expert is not None:  # the rule's choice in this observation (the window's newest frame)
-            actions[schema.TD_EXPERT_ACTION] = torch.tensor(self.expert.force_index(np.asarray(obs)[-1]), dtype=torch.int64)
+            actions[schema.TD_EXPERT_ACTION] = self._expert_labels(torch.as_tensor(np.asarray(obs)[-1:]))[0]
         rewards = {schema.TD_REWARD_SK: r_sk, schema.TD_REWARD_SR: r_sr, schema.TD_REWARD: r_sk + r_sr}
         return transition(obs, next_obs, actions, rewards, terminated, truncated)
+
+    def _expert_labels(self, frames: torch.Tensor) -> torch.Tensor:
+        """The Manual rule's force choice for each newest frame [T, F]: its index (S_K), or for the
+        vanilla baseline its bin centre [T, 1], the label of the force coordinate alone."""
+        index = self.expert.force_indices(frames)
+        if "vanilla" in self.expert_labelled:
+            return force_index_to_continuous(index, self.n_force).to(torch.float32).unsqueeze(-1)
+        return index
 
     def act(self, obs) -> dict:
         """A stochastic env action; vanilla also returns the sampled continuous force `force_u`."""

@@ -19,7 +19,9 @@ Two named options beside the plain algorithm (both off by default):
   With `bc_rows="all"` the term covers every row of the batch, toward the expert's action in that
   row's observation (`schema.TD_EXPERT_ACTION`, which the trainer stores), as DAgger labels the
   learner's own states: the demonstrations alone say nothing about the states the other policies
-  lead to.
+  lead to. A continuous label narrower than the action labels only the first dims (the vanilla
+  baseline's force coordinate: the expert has a force rule, not an S_R one); the other dims stay
+  cloned toward the demonstrations on the offline rows.
 - `obs_norm`: the networks standardise each input feature with statistics fitted once
   (`fit_obs_norm`, from the offline data or the first online steps) and saved with the weights.
 
@@ -209,6 +211,10 @@ class _TQCBase(nn.Module):
             return None
         if self.config.bc_rows == "all":
             return slice(None), td[schema.TD_EXPERT_ACTION]  # every row, without copying the batch
+        return self._offline_rows(td)
+
+    def _offline_rows(self, td: TensorDict) -> Optional[tuple[torch.Tensor, torch.Tensor]]:
+        """(mask of the offline rows, their demonstrated actions), or None when the batch has none."""
         if schema.TD_OFFLINE not in td.keys():
             return None
         mask = td[schema.TD_OFFLINE].reshape(-1)
@@ -232,6 +238,20 @@ class TQCLoss(_TQCBase):
         obs, action, *_ = self._unpack(td)
         return quantile_huber_loss(self.critic(obs, action), self.target(td), target_sorted=True)
 
+    def _bc_term(self, deterministic: torch.Tensor, td: TensorDict, cloned: tuple) -> torch.Tensor:
+        """Squared error of the deterministic action against the cloned rows' targets. An expert
+        label narrower than the action (the vanilla baseline's force coordinate) covers the first
+        dims on every row; the other dims stay cloned toward the demonstrations on the offline rows."""
+        rows, target = cloned
+        width = target.shape[-1]
+        term = (deterministic[rows][:, :width] - target).square().sum(-1).mean()
+        if width < deterministic.shape[-1]:
+            offline = self._offline_rows(td)
+            if offline is not None:
+                mask, demo = offline
+                term = term + (deterministic[mask][:, width:] - demo[:, width:]).square().sum(-1).mean()
+        return term
+
     def actor_loss(self, td: TensorDict) -> TensorDict:
         obs = td[self.config.obs_key]
         mean, log_std = self.actor(obs)
@@ -239,9 +259,8 @@ class TQCLoss(_TQCBase):
         q = self._critic_frozen(obs, action).mean(dim=(0, -1))
         cloned = self._cloned_rows(td)
         loss = (self.alpha * log_prob - q).mean() / self._rl_scale(q, cloned)
-        if cloned is not None:
-            rows, demo = cloned  # the deterministic action tanh(mean), from the same forward pass
-            loss = loss + self.config.bc_weight * (torch.tanh(mean[rows]) - demo).square().sum(-1).mean()
+        if cloned is not None:  # the deterministic action tanh(mean), from the same forward pass
+            loss = loss + self.config.bc_weight * self._bc_term(torch.tanh(mean), td, cloned)
         return TensorDict(
             loss_actor=loss,
             loss_alpha=-(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean(),

@@ -48,7 +48,7 @@ SUMMARY = "train_summary.json"
 CONFIG_FILE = "compare_config.json"
 # settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
 # cases may change: those are detected per run)
-FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs")
+FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs", "vanilla_bc_rows")
 # presets whose networks want a GPU (learners/presets.py: `paper` is ~740 ms per update on a CPU)
 GPU_PRESETS = ("paper",)
 
@@ -83,6 +83,11 @@ class CompareConfig:
         default=PlanOptions.time_limit, metadata={"help": "cbirrt: seconds of planning per attempt"}
     )
     bc_epochs: int = dataclasses.field(default=60, metadata={"help": "BC training epochs"})
+    vanilla_bc_rows: Optional[str] = dataclasses.field(
+        default=None,
+        metadata={"help": "the vanilla baseline's cloning rows, 'offline' or 'all' (its force coordinate toward the "
+                  "Manual rule on every row, as the dagger presets label S_K; see train swrl --vanilla-bc-rows)"},
+    )
     parallel_learners: Optional[bool] = dataclasses.field(
         default=None,
         metadata={"help": "SwRL's two policies update in two threads (default: when --jobs is 1, so the "
@@ -102,6 +107,8 @@ class CompareConfig:
             raise ValueError(f"--cases {self.cases!r}: use 'paper' or a positive number of cases per object")
         if self.offline_ratio is not None and not 0.0 <= self.offline_ratio <= 1.0:
             raise ValueError(f"--offline-ratio must be in [0, 1], got {self.offline_ratio}")
+        if self.vanilla_bc_rows not in (None, "offline", "all"):
+            raise ValueError(f"--vanilla-bc-rows {self.vanilla_bc_rows!r}: use 'offline' or 'all'")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
 
@@ -174,7 +181,7 @@ def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str,
     train = SwRLConfig(
         env=ENV_ID_OF[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
-        parallel_learners=_parallel_learners(config),
+        parallel_learners=_parallel_learners(config), vanilla_bc_rows=config.vanilla_bc_rows,
     )
     summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
