@@ -72,3 +72,5 @@ def test_compare_refuses_unknown_objects_and_methods():
         CompareConfig(offline_ratio=2.0)
     with pytest.raises(ValueError, match="positive number of cases"):
         CompareConfig(cases="cases.json")
+    with pytest.raises(ValueError, match="vanilla-bc-rows 'every'"):
+        CompareConfig(vanilla_bc_rows="every")
