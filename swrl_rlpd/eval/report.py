@@ -18,6 +18,7 @@ from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.registration import ENV_IDS
 from swrl_rlpd.eval import plots
 from swrl_rlpd.eval.evaluate import PolicySpec, render_final_pose
+from swrl_rlpd.eval.seeds import seeds_section
 from swrl_rlpd.eval.paper_table import (
     OBJECT_TITLES,
     OBJECTS,
@@ -239,6 +240,7 @@ def build_report(runs: list[str | Path], out: str | Path, snapshots: bool = True
         "## Evaluations",
         "",
         *_details(evals, out),
+        *seeds_section(runs),
         *_planning(evals, out),
         "",
         "## Training runs",

@@ -1,0 +1,65 @@
+"""`report`'s seeds section: one run folder per trained seed, SwRL's lead paired over the same
+cases per seed, then averaged over the seeds; ambiguous or unpaired inputs are refused."""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+
+import pytest
+
+from swrl_rlpd.eval.seeds import paired_with_swrl, seeded_evaluations, seeds_section
+
+CASES = [{"pose": [0.0, 0.1]}, {"pose": [0.2, 0.3]}, {"pose": [0.4, 0.5]}]
+
+
+def _run(root, name, trainer, seed, rmp, cases=CASES, extra_evals=()):
+    run = root / name
+    run.mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps({"trainer": trainer, "run": {"seed": seed}}))
+    for method, stochastic in ((trainer, False), *extra_evals):
+        folder = run / "eval" / "handwheel" / (method + ("-stochastic" if stochastic else ""))
+        folder.mkdir(parents=True)
+        summary = {"object": "handwheel", "method": method, "stochastic": stochastic}
+        (folder / "results.json").write_text(json.dumps({"summary": summary, "per_case": [{"rmp": r} for r in rmp]}))
+        (folder / "cases.json").write_text(json.dumps(cases))
+    return run
+
+
+def test_lead_is_paired_per_seed_then_averaged_over_seeds(tmp_path):
+    runs = [
+        _run(tmp_path, "swrl0", "swrl", 0, [10.0, 0.0, 5.0], extra_evals=(("swrl", True), ("swrl-sk", False))),
+        _run(tmp_path, "swrl1", "swrl", 1, [2.0, 4.0, 6.0]),
+        _run(tmp_path, "van0", "vanilla", 0, [12.0, -3.0, 0.0]),
+        _run(tmp_path, "van1", "vanilla", 1, [1.0, 1.0, 1.0]),
+        _run(tmp_path, "van2", "vanilla", 2, [50.0, 50.0, 50.0]),  # no SwRL seed 2: in its RMP, not in the lead
+    ]
+    found = seeded_evaluations(runs)
+    # the stochastic evaluation and the S_K half of the SwRL checkpoint are not trained seeds
+    assert set(found) == {("handwheel", "swrl"), ("handwheel", "vanilla")}
+    rows = {row["method"]: row for row in paired_with_swrl(found)}
+    assert rows["swrl"]["rmp"] == {0: 5.0, 1: 4.0} and rows["swrl"]["lead"] == {}
+    assert rows["vanilla"]["rmp"] == pytest.approx({0: 3.0, 1: 1.0, 2: 50.0})
+    assert rows["vanilla"]["lead"] == {0: [-2.0, 3.0, 5.0], 1: [1.0, 3.0, 5.0]}
+    line = next(li for li in seeds_section(runs) if "| RL |" in li)
+    per_seed_0 = f"{statistics.fmean([-2.0, 3.0, 5.0]):+.1f} +- {statistics.stdev([-2.0, 3.0, 5.0]) / math.sqrt(3):.1f} %"
+    over = f"{statistics.fmean([2.0, 3.0]):+.1f} +- {statistics.stdev([2.0, 3.0]) / math.sqrt(2):.1f} %"
+    assert f"0: {per_seed_0}" in line and line.rstrip(" |").endswith(over)
+    assert "| 3 |" in line  # three vanilla seeds, two of them paired
+
+
+def test_two_folders_of_one_seed_and_unpaired_cases_are_refused(tmp_path):
+    a = _run(tmp_path, "a", "swrl", 0, [1.0, 2.0, 3.0])
+    b = _run(tmp_path, "b", "swrl", 0, [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="pass one run folder per seed"):
+        seeded_evaluations([a, b])
+    other = _run(tmp_path, "c", "vanilla", 0, [1.0, 2.0, 3.0], cases=CASES[::-1])
+    with pytest.raises(ValueError, match="different cases"):
+        paired_with_swrl(seeded_evaluations([a, other]))
+
+
+def test_folders_without_a_trainer_give_no_section(tmp_path):
+    plain = tmp_path / "manual_only"
+    (plain / "eval" / "handwheel" / "manual").mkdir(parents=True)
+    assert seeds_section([plain]) == []
