@@ -22,21 +22,21 @@ from __future__ import annotations
 
 import collections
 import contextlib
-import ctypes
 import dataclasses
 import functools
 import multiprocessing as mp
 import os
 import secrets
 import signal
-import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 BACKENDS = ("local", "ray")
-_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+ORPHAN_CHECK_S = 0.5  # how often a pool worker checks that its parent lives
 RAY_INSTALL = "pip install 'ray>=2.9,<3'  (in the project's test extra: pip install -e '.[test]')"
 
 
@@ -72,13 +72,20 @@ _state: dict[str, Any] = {}
 
 
 def _die_with(parent_pid: int) -> None:
-    """SIGTERM this worker when its parent dies, SIGKILL included (Linux `prctl(PR_SET_PDEATHSIG)`):
-    otherwise an orphaned worker would go on training into a run folder that a resumed command
-    writes too, or wait forever on its task queue. A trainer takes the SIGTERM as Ctrl-C and saves."""
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    if os.getppid() != parent_pid:  # the parent died before the prctl took hold
+    """SIGTERM this worker when its parent dies, SIGKILL included: a daemon thread watches for the
+    worker being re-parented. Otherwise an orphaned worker would go on training into a run folder
+    that a resumed command writes too, or wait forever on its task queue. A trainer takes the
+    SIGTERM as Ctrl-C and saves. Not Linux's PR_SET_PDEATHSIG: it fires when the *thread* that
+    started the worker ends, and a pool starts its replacement workers (maxtasksperchild) from a
+    handler thread that ends in terminate(); a replacement killed then while it waits on the task
+    queue holds the queue's lock, and terminate() waited on that lock for ever."""
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(ORPHAN_CHECK_S)
         os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
 
 
 def _init_local_worker(parent_pid: int, setup: Callable | None, setup_args: tuple) -> None:

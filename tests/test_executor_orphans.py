@@ -1,6 +1,7 @@
 """A stopped command leaves no worker behind: SIGTERM ends `swrl-rlpd` as Ctrl-C does (its pools
 are ended, a trainer saves), and a local pool's workers die with their parent even when it is
-SIGKILLed (found when a killed `compare` left three training workers running)."""
+SIGKILLed (found when a killed `compare` left three training workers running); and watching for
+that does not hang a pool that started replacement workers."""
 
 from __future__ import annotations
 
@@ -51,6 +52,33 @@ def test_pool_workers_die_with_a_killed_parent(tmp_path):
         parent.wait()
     assert _wait_for(lambda: not any(alive(pid) for pid in workers), 30), \
         f"workers {[p for p in workers if alive(p)]} outlived their SIGKILLed parent"
+
+
+def test_a_fresh_process_map_of_unequal_items_ends(tmp_path):
+    """compare's training map (one fresh process per run): the worker that finishes first is
+    replaced, and closing the pool after the last result must not wait for ever (it did when the
+    replacement was killed by PR_SET_PDEATHSIG while holding the task queue's lock)."""
+    script = textwrap.dedent(f"""
+        import sys, time
+        sys.path.insert(0, {str(ROOT)!r})
+        from swrl_rlpd.executor import open_executor
+
+        def task(_state, item):
+            time.sleep(item)
+            return item
+
+        if __name__ == "__main__":
+            with open_executor(None, 2) as executor:
+                print(sorted(executor.map(task, [0.5, 3.0], ordered=False, fresh_process=True)))
+    """)
+    (tmp_path / "parent.py").write_text(script)
+    try:
+        done = subprocess.run([sys.executable, str(tmp_path / "parent.py")], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=90)
+    except subprocess.TimeoutExpired as err:
+        raise AssertionError(f"the pool did not close after its last result: {err.stderr}") from None
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[0.5, 3.0]"
 
 
 def test_sigterm_stops_a_command_as_ctrl_c_does(tmp_path):
