@@ -73,23 +73,22 @@ def _mean_se(values: list[float]) -> str:
 
 def paired_with_swrl(evaluations: dict[tuple[str, str], dict[int, Path]]) -> list[dict]:
     """One row per (object, method), SwRL first: RMP per seed, and SwRL's per-case lead per shared seed."""
+    per_case = {(key, seed): _per_case(folder) for key, by_seed in evaluations.items() for seed, folder in by_seed.items()}
     rows = []
     for (obj, method), by_seed in sorted(evaluations.items(), key=lambda item: (item[0][0], item[0][1] != REFERENCE, item[0][1])):
-        rmp = {s: _per_case(folder) for s, folder in sorted(by_seed.items())}
-        row = {"object": obj, "method": method, "rmp": {s: statistics.fmean(v) for s, (v, _) in rmp.items()},
-               "lead": {}}
+        row = {"object": obj, "method": method, "lead": {},
+               "rmp": {s: statistics.fmean(per_case[(obj, method), s][0]) for s in sorted(by_seed)}}
         reference = evaluations.get((obj, REFERENCE), {})
-        if method != REFERENCE:
-            for seed, (values, cases) in rmp.items():
-                if seed not in reference:
-                    continue
-                ours, our_cases = _per_case(reference[seed])
-                if our_cases != cases or len(ours) != len(values):
-                    raise ValueError(
-                        f"{reference[seed]} and {by_seed[seed]} were evaluated on different cases: "
-                        "evaluate both with the same --cases file to pair them"
-                    )
-                row["lead"][seed] = [a - b for a, b in zip(ours, values)]
+        for seed in sorted(by_seed):
+            if method == REFERENCE or seed not in reference:
+                continue
+            (values, cases), (ours, our_cases) = per_case[(obj, method), seed], per_case[(obj, REFERENCE), seed]
+            if our_cases != cases or len(ours) != len(values):
+                raise ValueError(
+                    f"{reference[seed]} and {by_seed[seed]} were evaluated on different cases: "
+                    "evaluate both with the same --cases file to pair them"
+                )
+            row["lead"][seed] = [a - b for a, b in zip(ours, values)]
         rows.append(row)
     return rows
 

@@ -107,8 +107,11 @@ class CompareConfig:
             raise ValueError(f"--cases {self.cases!r}: use 'paper' or a positive number of cases per object")
         if self.offline_ratio is not None and not 0.0 <= self.offline_ratio <= 1.0:
             raise ValueError(f"--offline-ratio must be in [0, 1], got {self.offline_ratio}")
-        if self.vanilla_bc_rows not in (None, "offline", "all"):
-            raise ValueError(f"--vanilla-bc-rows {self.vanilla_bc_rows!r}: use 'offline' or 'all'")
+        if self.vanilla_bc_rows is not None:
+            from swrl_rlpd.learners.tqc import BC_ROWS  # torch: imported only when the flag is given
+
+            if self.vanilla_bc_rows not in BC_ROWS:
+                raise ValueError(f"--vanilla-bc-rows {self.vanilla_bc_rows!r}: use one of {', '.join(BC_ROWS)}")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
 
