@@ -14,10 +14,11 @@ from swrl_rlpd.eval.seeds import paired_with_swrl, seeded_evaluations, seeds_sec
 CASES = [{"pose": [0.0, 0.1]}, {"pose": [0.2, 0.3]}, {"pose": [0.4, 0.5]}]
 
 
-def _run(root, name, trainer, seed, rmp, cases=CASES, extra_evals=()):
+def _run(root, name, trainer, seed, rmp, cases=CASES, extra_evals=(), flags=None):
     run = root / name
     run.mkdir(parents=True)
-    (run / "config.json").write_text(json.dumps({"trainer": trainer, "run": {"seed": seed}}))
+    fields = {"seed": seed, "preset": "cpu-dagger", "out": str(run), "vanilla_bc_rows": None, **(flags or {})}
+    (run / "config.json").write_text(json.dumps({"trainer": trainer, "run": fields}))
     for method, stochastic in ((trainer, False), *extra_evals):
         folder = run / "eval" / "handwheel" / (method + ("-stochastic" if stochastic else ""))
         folder.mkdir(parents=True)
@@ -37,7 +38,7 @@ def test_lead_is_paired_per_seed_then_averaged_over_seeds(tmp_path):
     ]
     found = seeded_evaluations(runs)
     # the stochastic evaluation and the S_K half of the SwRL checkpoint are not trained seeds
-    assert set(found) == {("handwheel", "swrl"), ("handwheel", "vanilla")}
+    assert {key[:2] for key in found} == {("handwheel", "swrl"), ("handwheel", "vanilla")} and len(found) == 2
     rows = {row["method"]: row for row in paired_with_swrl(found)}
     assert rows["swrl"]["rmp"] == {0: 5.0, 1: 4.0} and rows["swrl"]["lead"] == {}
     assert rows["vanilla"]["rmp"] == pytest.approx({0: 3.0, 1: 1.0, 2: 50.0})
@@ -63,3 +64,28 @@ def test_folders_without_a_trainer_give_no_section(tmp_path):
     plain = tmp_path / "manual_only"
     (plain / "eval" / "handwheel" / "manual").mkdir(parents=True)
     assert seeds_section([plain]) == []
+
+
+def test_a_method_in_two_settings_gives_two_rows_named_by_their_flags(tmp_path):
+    runs = [
+        _run(tmp_path, "swrl0", "swrl", 0, [10.0, 0.0, 5.0]),
+        _run(tmp_path, "van0", "vanilla", 0, [12.0, -3.0, 0.0]),
+        # same seed, another setting; a run folder older than the flag lacks the field altogether
+        _run(tmp_path, "van0_all", "vanilla", 0, [4.0, 4.0, 4.0], flags={"vanilla_bc_rows": "all"}),
+        _run(tmp_path, "van1_old", "vanilla", 1, [1.0, 1.0, 1.0]),
+    ]
+    (runs[-1] / "config.json").write_text(json.dumps({"trainer": "vanilla", "run": {"seed": 1, "preset": "cpu-dagger"}}))
+    rows = {(row["method"], row["setting"]): row for row in paired_with_swrl(seeded_evaluations(runs))}
+    assert set(rows) == {("swrl", ""), ("vanilla", ""), ("vanilla", "--vanilla-bc-rows all")}
+    assert rows["vanilla", ""]["rmp"] == pytest.approx({0: 3.0, 1: 1.0})
+    assert rows["vanilla", "--vanilla-bc-rows all"]["lead"] == {0: [6.0, -4.0, 1.0]}
+    assert any("| RL (--vanilla-bc-rows all) | 1 |" in line for line in seeds_section(runs))
+
+
+def test_swrl_in_two_settings_is_refused_as_the_reference(tmp_path):
+    runs = [
+        _run(tmp_path, "a", "swrl", 0, [1.0, 2.0, 3.0]),
+        _run(tmp_path, "b", "swrl", 0, [1.0, 2.0, 3.0], flags={"sk_bc_rows": "offline"}),
+    ]
+    with pytest.raises(ValueError, match="one SwRL setting"):
+        paired_with_swrl(seeded_evaluations(runs))

@@ -7,6 +7,10 @@ object and method: the RMP of every seed, their mean and the standard error over
 has the same seed evaluated on the same cases, SwRL's per-case RMP minus the method's, averaged
 over the cases for each seed, then over the seeds: with one seed the case-to-case spread says
 little, since another seed moves every case at once.
+
+Runs of one method with different settings (another preset, a flag such as `--vanilla-bc-rows
+all`) are rows of their own, named by the flags that set them apart; SwRL, the reference, must
+come in one setting.
 """
 
 from __future__ import annotations
@@ -19,43 +23,65 @@ from pathlib import Path
 from swrl_rlpd.methods import TITLES
 
 REFERENCE = "swrl"
+# run-config fields that say how a run was executed or where it went, not what it learnt
+NOT_SETTINGS = frozenset({"out", "seed", "resume", "quiet", "device", "torch_threads", "parallel_learners",
+                          "learner_backend", "act_while_learning", "checkpoint_every", "dataset"})
+
+Setting = tuple[tuple[str, str], ...]
 
 
-def _trainer_and_seed(run: Path) -> tuple[str, int] | None:
+def _trainer_seed_setting(run: Path) -> tuple[str, int, Setting] | None:
     config = run / "config.json"
     if config.exists():
         data = json.loads(config.read_text())
         if "trainer" in data and "run" in data:
-            return data["trainer"], int(data["run"].get("seed", 0))
+            fields = data["run"]
+            # a field an older run lacks is one it left at its default (None)
+            setting = tuple(sorted((k, json.dumps(v)) for k, v in fields.items() if k not in NOT_SETTINGS and v is not None))
+            return data["trainer"], int(fields.get("seed", 0)), setting
     bc = run / "checkpoint" / "config.json"
     if bc.exists():
         data = json.loads(bc.read_text())
         if "bc" in data:
-            return "bc", int(data["bc"].get("seed", 0))
+            return "bc", int(data["bc"].get("seed", 0)), ()
     return None
 
 
-def seeded_evaluations(runs: list[Path]) -> dict[tuple[str, str], dict[int, Path]]:
-    """(object, method) -> {training seed: the folder of its deterministic evaluation}. Two run
-    folders with the same object, method and seed are refused: which one counts would be a guess."""
-    found: dict[tuple[str, str], dict[int, Path]] = {}
+def seeded_evaluations(runs: list[Path]) -> dict[tuple[str, str, Setting], dict[int, Path]]:
+    """(object, method, setting) -> {training seed: the folder of its deterministic evaluation}. Two
+    run folders with the same object, method, setting and seed are refused: which one counts would
+    be a guess."""
+    found: dict[tuple[str, str, Setting], dict[int, Path]] = {}
     for run in runs:
-        trained = _trainer_and_seed(run)
+        trained = _trainer_seed_setting(run)
         if trained is None:
             continue
-        method, seed = trained
+        method, seed, setting = trained
         for path in sorted(run.glob(f"eval/*/{method}/results.json")):
             summary = json.loads(path.read_text())["summary"]
             if summary.get("stochastic"):
                 continue
-            by_seed = found.setdefault((summary["object"], method), {})
+            by_seed = found.setdefault((summary["object"], method, setting), {})
             if seed in by_seed:
                 raise ValueError(
-                    f"{by_seed[seed].parent} and {path.parent} both hold {method} seed {seed} on {summary['object']}: "
-                    "pass one run folder per seed"
+                    f"{by_seed[seed].parent} and {path.parent} both hold {method} seed {seed} on {summary['object']} "
+                    "in the same setting: pass one run folder per seed"
                 )
             by_seed[seed] = path.parent
     return found
+
+
+def _labels(keys) -> dict:
+    """Each (object, method, setting) -> the flags that set it apart from the method's other
+    settings on that object ("" where it has one setting, or for the setting the others add to)."""
+    labels = {}
+    for obj, method, setting in keys:
+        others = [s for o, m, s in keys if (o, m) == (obj, method) and s != setting]
+        shared = set.intersection(set(setting), *map(set, others)) if others else set(setting)
+        labels[obj, method, setting] = ", ".join(
+            f"--{k.replace('_', '-')} {json.loads(v)}" for k, v in setting if (k, v) not in shared
+        )
+    return labels
 
 
 def _per_case(folder: Path) -> tuple[list[float], list]:
@@ -71,18 +97,28 @@ def _mean_se(values: list[float]) -> str:
     return f"{mean:+.1f} +- {statistics.stdev(values) / math.sqrt(len(values)):.1f} %"
 
 
-def paired_with_swrl(evaluations: dict[tuple[str, str], dict[int, Path]]) -> list[dict]:
-    """One row per (object, method), SwRL first: RMP per seed, and SwRL's per-case lead per shared seed."""
+def paired_with_swrl(evaluations: dict[tuple[str, str, Setting], dict[int, Path]]) -> list[dict]:
+    """One row per (object, method, setting), SwRL first: RMP per seed, and SwRL's per-case lead
+    per shared seed."""
     per_case = {(key, seed): _per_case(folder) for key, by_seed in evaluations.items() for seed, folder in by_seed.items()}
+    labels = _labels(list(evaluations))
     rows = []
-    for (obj, method), by_seed in sorted(evaluations.items(), key=lambda item: (item[0][0], item[0][1] != REFERENCE, item[0][1])):
-        row = {"object": obj, "method": method, "lead": {},
-               "rmp": {s: statistics.fmean(per_case[(obj, method), s][0]) for s in sorted(by_seed)}}
-        reference = evaluations.get((obj, REFERENCE), {})
+    for key, by_seed in sorted(evaluations.items(), key=lambda item: (item[0][0], item[0][1] != REFERENCE, item[0][1:])):
+        obj, method, _ = key
+        references = [k for k in evaluations if k[:2] == (obj, REFERENCE)]
+        if len(references) > 1:
+            raise ValueError(
+                f"SwRL on {obj} comes in {len(references)} settings ("
+                + "; ".join(labels[k] or "the shared one" for k in references)
+                + "): pass the run folders of one SwRL setting, the reference every row is paired with"
+            )
+        row = {"object": obj, "method": method, "setting": labels[key], "lead": {},
+               "rmp": {s: statistics.fmean(per_case[key, s][0]) for s in sorted(by_seed)}}
+        reference = evaluations[references[0]] if references else {}
         for seed in sorted(by_seed):
             if method == REFERENCE or seed not in reference:
                 continue
-            (values, cases), (ours, our_cases) = per_case[(obj, method), seed], per_case[(obj, REFERENCE), seed]
+            (values, cases), (ours, our_cases) = per_case[key, seed], per_case[references[0], seed]
             if our_cases != cases or len(ours) != len(values):
                 raise ValueError(
                     f"{reference[seed]} and {by_seed[seed]} were evaluated on different cases: "
@@ -113,8 +149,9 @@ def seeds_section(runs: list[Path]) -> list[str]:
         per_seed = ", ".join(f"{s}: {v:+.1f}" for s, v in row["rmp"].items())
         lead = ", ".join(f"{s}: {_mean_se(v)}" for s, v in row["lead"].items()) or "-"
         lead_over = _mean_se([statistics.fmean(v) for v in row["lead"].values()]) if row["lead"] else "-"
+        title = TITLES[row["method"]] + (f" ({row['setting']})" if row["setting"] else "")
         lines.append(
-            f"| {row['object']} | {TITLES[row['method']]} | {len(row['rmp'])} | {per_seed} | "
+            f"| {row['object']} | {title} | {len(row['rmp'])} | {per_seed} | "
             f"{_mean_se(list(row['rmp'].values()))} | {lead} | {lead_over} |"
         )
     return lines
