@@ -85,3 +85,27 @@ def test_env_benchmark_reports_every_object():
             assert math.isfinite(result[f"{name}.{key}"]) and result[f"{name}.{key}"] > 0, f"{name}.{key}"
         assert result[f"{name}.ratio_min"] <= result[f"{name}.ratio"] <= result[f"{name}.ratio_max"]
     assert {"env_steps_per_s", "physics_bound_steps_per_s", "ratio"} <= set(result)
+
+
+def test_the_no_cut_diagnostic_keeps_to_the_band_where_the_rule_cuts():
+    """`manual-nocut` (policies/manual.py) differs from the rule only past the near-limit threshold,
+    one frame at a time and over a batch, and is evaluated as a rule: no checkpoint, no Table I column."""
+    import torch
+
+    from swrl_rlpd.envs.observation import JOINT_VEL_ESTIMATE, Q_NORM
+    from swrl_rlpd.eval.evaluate import PolicySpec, make_policy
+    from swrl_rlpd.methods import TABLE_I_NAMES
+
+    env = ArticulatedEnv("handwheel")
+    rule, nocut = ManualPolicy(env), make_policy(PolicySpec("manual-nocut", "swrl_rlpd/HandwheelValve-v0"), env)
+    obs, _ = env.reset(seed=0)
+    frames = np.repeat(obs[-1][None], 3, axis=0)
+    frames[:, JOINT_VEL_ESTIMATE.start] = [0.0, np.mean(rule.velocity_band), 10.0]  # below, in, above the band
+    past = frames.copy()
+    past[:, Q_NORM.start + 3] = np.float32(rule.near_limit_threshold) + np.float32(1e-3)
+    c = rule.choices
+    assert [rule.force_index(f) for f in past] == [c["cut"]] * 3
+    assert [nocut.force_index(f) for f in past] == [c["up"], c["hold"], c["down"]]
+    assert [nocut.force_index(f) for f in frames] == [rule.force_index(f) for f in frames]
+    assert nocut.force_indices(torch.from_numpy(past)).tolist() == [c["up"], c["hold"], c["down"]]
+    assert "manual-nocut" not in TABLE_I_NAMES and "manual" in TABLE_I_NAMES

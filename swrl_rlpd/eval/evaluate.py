@@ -36,7 +36,7 @@ from swrl_rlpd.envs.cases import load_cases, make_case, save_cases
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.eval import metrics
 from swrl_rlpd.executor import BackendConfig, open_executor
-from swrl_rlpd.methods import NAMES, PLANNED_NAMES, RL_NAMES
+from swrl_rlpd.methods import NAMES, PLANNED_NAMES, RL_NAMES, RULE_NAMES
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class PolicySpec:
         if self.method in PLANNED_NAMES:
             raise ValueError(f"{self.method!r} is a planner, not a policy: `swrl-rlpd eval --method {self.method}` "
                              "runs it through swrl_rlpd/planning/baseline.py")
-        if self.method != "manual" and not self.checkpoint:
+        if self.method not in RULE_NAMES and not self.checkpoint:
             raise ValueError(f"method {self.method!r} needs a checkpoint (--checkpoint or a trained --run)")
         if self.stochastic and self.method not in RL_NAMES:
             raise ValueError(f"--stochastic applies to the RL methods ({', '.join(RL_NAMES)}), not {self.method!r}")
@@ -70,10 +70,10 @@ class PolicySpec:
 def make_policy(spec: PolicySpec, env: gym.Env):
     """An object with `reset()` and `act(obs) -> {"force": int, "redundant": array}`; deterministic
     unless `spec.stochastic`."""
-    if spec.method == "manual":
+    if spec.method in RULE_NAMES:
         from swrl_rlpd.policies.manual import ManualPolicy
 
-        return ManualPolicy(env)
+        return ManualPolicy(env, near_limit_cut=spec.method == "manual")
     if spec.method == "bc":
         from swrl_rlpd.learners.bc import BCPolicy
 

@@ -103,7 +103,7 @@ def _details(evals: dict, out: Path) -> list[str]:
     ]
     for (obj, key), entry in sorted(evals.items()):
         method = key.removesuffix(STOCHASTIC)
-        if method not in TABLE_I_NAMES:
+        if method in PLANNED_NAMES:
             continue  # the planning baseline has its own section
         title = TITLES[method] + (", stochastic actions" if key != method else "")
         s = entry.summary

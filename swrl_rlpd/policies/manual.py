@@ -5,6 +5,11 @@ the measured object velocity against the desired band: below it +dF, above it -d
 change; when any normalised joint position passes the near-limit threshold, the large decrease is
 chosen instead, so the arm backs off before the joint-limit termination. The same object is the
 source of demonstrations and the Manual baseline of the evaluation.
+
+`near_limit_cut=False` is a diagnostic, not the paper's rule (method `manual-nocut`): the band rule
+alone, which drives on into the joint limit. It measures what the cut costs on the
+articulated-position metric, which counts how far the object turned whether or not the episode
+then ended at a joint limit.
 """
 
 from __future__ import annotations
@@ -36,8 +41,9 @@ def force_choice_indices(force_deltas) -> dict[str, int]:
 class ManualPolicy:
     """`ManualPolicy(env).act(obs) -> {"force": int, "redundant": np.ndarray}`; stateless."""
 
-    def __init__(self, env):
+    def __init__(self, env, near_limit_cut: bool = True):
         base = env.unwrapped
+        self.near_limit_cut = near_limit_cut
         self.velocity_band = tuple(float(v) for v in base.velocity_band)
         self.near_limit_threshold = float(base.near_limit_threshold)
         self.choices = force_choice_indices(base.force_deltas)
@@ -49,7 +55,7 @@ class ManualPolicy:
         """Nothing to forget between episodes: the rule reads only the current observation."""
 
     def force_index(self, frame: np.ndarray) -> int:
-        if np.max(np.abs(frame[Q_NORM])) > self.near_limit_threshold:
+        if self.near_limit_cut and np.max(np.abs(frame[Q_NORM])) > self.near_limit_threshold:
             return self.choices["cut"]
         speed = abs(float(frame[JOINT_VEL_ESTIMATE][0]))
         low, high = self.velocity_band
@@ -69,7 +75,8 @@ class ManualPolicy:
         out = torch.full(speed.shape, c["hold"], dtype=torch.int64)
         out[speed < low] = c["up"]
         out[speed > high] = c["down"]
-        out[frames[:, Q_NORM].abs().amax(dim=-1) > self.near_limit_threshold] = c["cut"]
+        if self.near_limit_cut:
+            out[frames[:, Q_NORM].abs().amax(dim=-1) > self.near_limit_threshold] = c["cut"]
         return out
 
     def act(self, obs: np.ndarray) -> dict:
