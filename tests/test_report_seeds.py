@@ -89,3 +89,19 @@ def test_swrl_in_two_settings_is_refused_as_the_reference(tmp_path):
     ]
     with pytest.raises(ValueError, match="one SwRL setting"):
         paired_with_swrl(seeded_evaluations(runs))
+
+
+def test_a_rules_one_evaluation_is_paired_with_every_swrl_seed(tmp_path):
+    runs = [_run(tmp_path, "swrl0", "swrl", 0, [10.0, 0.0, 5.0]), _run(tmp_path, "swrl1", "swrl", 1, [2.0, 4.0, 6.0])]
+    rule = tmp_path / "nocut"
+    for method, rmp in (("manual", [0.0, 0.0, 0.0]), ("manual-nocut", [4.0, 1.0, 1.0])):
+        folder = rule / "eval" / "handwheel" / method
+        folder.mkdir(parents=True)
+        summary = {"object": "handwheel", "method": method, "stochastic": False}
+        (folder / "results.json").write_text(json.dumps({"summary": summary, "per_case": [{"rmp": r} for r in rmp]}))
+        (folder / "cases.json").write_text(json.dumps(CASES))
+    rows = {row["method"]: row for row in paired_with_swrl(seeded_evaluations([*runs, rule]))}
+    assert set(rows) == {"swrl", "manual-nocut"}  # Manual, the RMP's reference, is no row
+    assert rows["manual-nocut"]["lead"] == {0: [6.0, -1.0, 4.0], 1: [-2.0, 3.0, 5.0]}
+    line = next(li for li in seeds_section([*runs, rule]) if "no near-limit cut" in li)
+    assert "| - | rule: +2.0 |" in line

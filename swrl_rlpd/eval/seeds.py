@@ -8,6 +8,9 @@ has the same seed evaluated on the same cases, SwRL's per-case RMP minus the met
 over the cases for each seed, then over the seeds: with one seed the case-to-case spread says
 little, since another seed moves every case at once.
 
+A rule other than Manual (the diagnostic `manual-nocut`) has no training seed: its one evaluation
+is paired with every SwRL seed.
+
 Runs of one method with different settings (another preset, a flag such as `--vanilla-bc-rows
 all`) are rows of their own, named by the flags that set them apart; SwRL, the reference, must
 come in one setting.
@@ -20,9 +23,11 @@ import math
 import statistics
 from pathlib import Path
 
-from swrl_rlpd.methods import TITLES
+from swrl_rlpd.methods import RULE_NAMES, TITLES
 
 REFERENCE = "swrl"
+RULE_SEED = None  # the by-seed key of a rule's one evaluation
+PAIRED_RULES = tuple(r for r in RULE_NAMES if r != "manual")  # Manual is every RMP's reference
 # run-config fields that say how a run was executed or where it went, not what it learnt
 NOT_SETTINGS = frozenset({"out", "seed", "resume", "quiet", "device", "torch_threads", "parallel_learners",
                           "learner_backend", "act_while_learning", "checkpoint_every", "dataset"})
@@ -48,27 +53,32 @@ def _trainer_seed_setting(run: Path) -> tuple[str, int, Setting] | None:
 
 
 def seeded_evaluations(runs: list[Path]) -> dict[tuple[str, str, Setting], dict[int, Path]]:
-    """(object, method, setting) -> {training seed: the folder of its deterministic evaluation}. Two
+    """(object, method, setting) -> {training seed (RULE_SEED for a rule): the folder of its
+    deterministic evaluation}. Two
     run folders with the same object, method, setting and seed are refused: which one counts would
     be a guess."""
     found: dict[tuple[str, str, Setting], dict[int, Path]] = {}
     for run in runs:
         trained = _trainer_seed_setting(run)
-        if trained is None:
-            continue
-        method, seed, setting = trained
-        for path in sorted(run.glob(f"eval/*/{method}/results.json")):
-            summary = json.loads(path.read_text())["summary"]
-            if summary.get("stochastic"):
-                continue
-            by_seed = found.setdefault((summary["object"], method, setting), {})
-            if seed in by_seed:
-                raise ValueError(
-                    f"{by_seed[seed].parent} and {path.parent} both hold {method} seed {seed} on {summary['object']} "
-                    "in the same setting: pass one run folder per seed"
-                )
-            by_seed[seed] = path.parent
+        evaluated = [(r, RULE_SEED, ()) for r in PAIRED_RULES] + ([trained] if trained else [])
+        for method, seed, setting in evaluated:
+            _add_evaluations(found, run, method, seed, setting)
     return found
+
+
+def _add_evaluations(found: dict, run: Path, method: str, seed: int | None, setting: Setting) -> None:
+    for path in sorted(run.glob(f"eval/*/{method}/results.json")):
+        summary = json.loads(path.read_text())["summary"]
+        if summary.get("stochastic"):
+            continue
+        by_seed = found.setdefault((summary["object"], method, setting), {})
+        if seed in by_seed:
+            which = "an evaluation of the rule" if seed is RULE_SEED else f"seed {seed} in the same setting"
+            raise ValueError(
+                f"{by_seed[seed].parent} and {path.parent} both hold {method} {which} on {summary['object']}: "
+                "pass one run folder per seed"
+            )
+        by_seed[seed] = path.parent
 
 
 def _labels(keys) -> dict:
@@ -113,12 +123,13 @@ def paired_with_swrl(evaluations: dict[tuple[str, str, Setting], dict[int, Path]
                 + "): pass the run folders of one SwRL setting, the reference every row is paired with"
             )
         row = {"object": obj, "method": method, "setting": labels[key], "lead": {},
-               "rmp": {s: statistics.fmean(per_case[key, s][0]) for s in sorted(by_seed)}}
+               "rmp": {s: statistics.fmean(per_case[key, s][0]) for s in sorted(by_seed, key=str)}}
         reference = evaluations[references[0]] if references else {}
-        for seed in sorted(by_seed):
+        rule = RULE_SEED in by_seed
+        for seed in sorted(reference) if rule else sorted(by_seed):
             if method == REFERENCE or seed not in reference:
                 continue
-            (values, cases), (ours, our_cases) = per_case[key, seed], per_case[references[0], seed]
+            (values, cases), (ours, our_cases) = per_case[key, RULE_SEED if rule else seed], per_case[references[0], seed]
             if our_cases != cases or len(ours) != len(values):
                 raise ValueError(
                     f"{reference[seed]} and {by_seed[seed]} were evaluated on different cases: "
@@ -146,12 +157,12 @@ def seeds_section(runs: list[Path]) -> list[str]:
         "|---|---|---|---|---|---|---|",
     ]
     for row in rows:
-        per_seed = ", ".join(f"{s}: {v:+.1f}" for s, v in row["rmp"].items())
+        per_seed = ", ".join(f"{'rule' if s is RULE_SEED else s}: {v:+.1f}" for s, v in row["rmp"].items())
         lead = ", ".join(f"{s}: {_mean_se(v)}" for s, v in row["lead"].items()) or "-"
         lead_over = _mean_se([statistics.fmean(v) for v in row["lead"].values()]) if row["lead"] else "-"
         title = TITLES[row["method"]] + (f" ({row['setting']})" if row["setting"] else "")
         lines.append(
-            f"| {row['object']} | {title} | {len(row['rmp'])} | {per_seed} | "
+            f"| {row['object']} | {title} | {'-' if RULE_SEED in row['rmp'] else len(row['rmp'])} | {per_seed} | "
             f"{_mean_se(list(row['rmp'].values()))} | {lead} | {lead_over} |"
         )
     return lines
