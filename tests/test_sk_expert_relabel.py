@@ -98,3 +98,19 @@ def test_vanilla_bc_rows_all_labels_its_force_coordinate_with_the_rules_bin_cent
     assert rows[schema.TD_EXPERT_ACTION][:, 0].tolist() != pytest.approx(rows[schema.TD_ACTION][:, 0].tolist())
     stored = trainer.replays["vanilla"].offline.storage[:]
     assert torch.allclose(stored[schema.TD_EXPERT_ACTION][:, 0], stored[schema.TD_ACTION][:, 0])
+
+
+def test_the_nocut_preset_labels_near_limit_rows_with_the_band_rules_choice(tmp_path):
+    """`cpu-dagger-nocut` differs from `cpu-dagger` only in its labels past the near-limit threshold."""
+    assert {k: v for k, v in PRESETS["cpu-dagger-nocut"].items() if k != "dagger_rule"} == PRESETS["cpu-dagger"]
+    labels = {}
+    for preset in ("cpu-dagger", "cpu-dagger-nocut"):
+        trainer = _trainer(tmp_path, preset, preset=preset)
+        obs, _ = trainer.env.reset(seed=0)
+        frames = np.repeat(obs[-1][None], 2, axis=0)
+        frames[:, JOINT_VEL_ESTIMATE.start] = 0.0  # below the band: the rule raises the force
+        frames[1, Q_NORM.start + 3] = np.float32(trainer.expert.near_limit_threshold) + np.float32(1e-3)
+        labels[preset] = trainer._expert_labels(torch.from_numpy(frames)).tolist()
+    choices = trainer.expert.choices
+    assert labels["cpu-dagger"] == [choices["up"], choices["cut"]]
+    assert labels["cpu-dagger-nocut"] == [choices["up"], choices["up"]]

@@ -21,6 +21,9 @@
   `EnvConfig.max_trans_offset`): the S_R policy moves only the two free rotations. The valves' S_R
   has no translation, so there it is `cpu-dagger`; on the door and the drawer it drops the
   translation along the handle's bar axis.
+- `cpu-dagger-nocut`: `cpu-dagger` with the labels from the Manual rule without its near-limit
+  force cut (`manual-nocut`): the band rule alone. A learner variant for the articulated-position
+  metric, which counts how far the object turned even where the episode then ends at a joint limit.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -119,6 +122,14 @@ PRESETS["cpu-dagger"] = {
 # the grasp along the hinge axis (its translation, up to 0.1 m) and stalled the door in 4 of the 10
 # paper cases, 0.2-18.8 deg against Manual's 43-45 (results/table1_cpu_dagger_100k_door_drawer/).
 PRESETS["cpu-dagger-rot"] = {**PRESETS["cpu-dagger"], "env": {**PRESETS["cpu-dagger"]["env"], "max_trans_offset": 0.0}}
+# The named learner variant for the metric (issue: the force policy): on the paper's 120 handwheel
+# cases the Manual rule without its near-limit cut reaches +12.5 % against the rule (85 of 120
+# episodes end at a joint limit, Manual: 4), level with the vanilla baseline's +12.3 % at seed 1,
+# whose force is cloned toward the rule only on the demonstrations
+# (results/manual_nocut_valves/). `cpu-dagger`'s labels carry the cut into SwRL's S_K policy on
+# every row; here they are the band rule's choice.
+PRESETS["cpu-dagger-nocut"] = {**PRESETS["cpu-dagger"], "dagger_rule": "manual-nocut"}
+DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows")
 
@@ -141,6 +152,15 @@ def policy_overrides(run) -> dict[str, dict]:
     if vanilla_fields:
         out.setdefault("vanilla", vanilla_fields)
     return out
+
+
+def dagger_rule_for(run) -> str:
+    """The rule whose force choice labels every row of a `bc_rows="all"` policy: the preset's
+    `dagger_rule`, else the Manual rule."""
+    rule = PRESETS[run.preset].get("dagger_rule", "manual")
+    if rule not in DAGGER_RULES:
+        raise ValueError(f"preset {run.preset!r}: dagger_rule must be one of {', '.join(DAGGER_RULES)}, got {rule!r}")
+    return rule
 
 
 def sr_alive_for(run) -> str:

@@ -84,6 +84,7 @@ from swrl_rlpd.learners.offpolicy import (
 from swrl_rlpd.learners.presets import (
     PRESETS,
     agent_config_for,
+    dagger_rule_for,
     policy_overrides,
     env_settings_for,
 )
@@ -117,7 +118,7 @@ class SwRLConfig:
     )
     preset: str = dataclasses.field(
         default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
-                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger', 'cpu-dagger-rot' or 'paper' (the paper's sizes and cadence, for a GPU)"}
+                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger', 'cpu-dagger-rot', 'cpu-dagger-nocut' or 'paper' (the paper's sizes and cadence, for a GPU)"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
@@ -266,7 +267,8 @@ class SwRLTrainer:
             raise ValueError("bc_rows='all' clones toward the Manual force rule, which only the S_K policy and the "
                              "vanilla baseline's force coordinate act in: set it for sk or vanilla, not "
                              f"{sorted(set(self.expert_labelled) - {'sk', 'vanilla'})}")
-        self.expert = ManualPolicy(self.env) if self.expert_labelled else None
+        self.expert = (ManualPolicy(self.env, near_limit_cut=dagger_rule_for(run) == "manual")
+                       if self.expert_labelled else None)
         self.keys = {n: buffer_keys(n) + ([schema.TD_EXPERT_ACTION] if n in self.expert_labelled else [])
                      for n in self.names}
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
