@@ -1,6 +1,7 @@
 """Collection into LeRobot datasets with the fake env: stock lerobot loads them offline, folders
 are protected, resume appends, workers give the same episodes, and crashes leave loadable data."""
 
+import json
 import os
 import signal
 import subprocess
@@ -97,11 +98,20 @@ def test_failure_before_any_episode_leaves_nothing(tmp_path):
     assert not (tmp_path / "ds").exists()
 
 
+def _episodes_so_far(root: Path) -> int:
+    """The running collection's episode count; 0 while LeRobot rewrites info.json in place (a
+    poll can meet the file empty or half written)."""
+    info = root / "meta" / "info.json"
+    try:
+        return lerobot_io.read_info(root)["total_episodes"] if info.is_file() else 0
+    except json.JSONDecodeError:
+        return 0
+
+
 def _wait_for_episodes(root: Path, n: int, proc, timeout=120.0) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        info = root / "meta" / "info.json"
-        if info.is_file() and lerobot_io.read_info(root)["total_episodes"] >= n:
+        if _episodes_so_far(root) >= n:
             return
         if proc.poll() is not None:
             raise AssertionError(f"collect exited early: {proc.communicate()}")
@@ -140,3 +150,23 @@ def test_sigint_to_collect_subprocess_leaves_loadable_dataset_and_resume_adds(tm
     )
     assert resumed.returncode == 0, resumed.stderr
     assert LeRobotDataset("local/ds", root=out).num_episodes == kept + 2
+
+
+def test_a_signal_between_a_hand_over_and_its_write_keeps_that_episode(tmp_path, monkeypatch):
+    """The look-ahead has handed episode 1 over (and already runs episode 2) when SIGTERM comes,
+    before the writer's deferral begins: on a loaded machine the producer can get there first."""
+    from swrl_rlpd.collect import collector
+    from swrl_rlpd.collect.look_ahead import OneAheadThread
+
+    class SignalledAfterSecondHandOver(OneAheadThread):
+        def __iter__(self):
+            for episode in super().__iter__():
+                if self.taken == 2:
+                    os.kill(os.getpid(), signal.SIGTERM)  # handled here, before the yield
+                yield episode
+
+    monkeypatch.setattr(collector, "_one_ahead", lambda executor, workers: SignalledAfterSecondHandOver)
+    result = _collect(tmp_path / "ds", episodes=5)
+    assert result.stopped_by == "SIGTERM"
+    assert result.episodes_written == result.total_episodes == 2
+    assert LeRobotDataset("local/ds", root=tmp_path / "ds").num_episodes == 2

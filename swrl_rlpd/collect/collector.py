@@ -243,6 +243,20 @@ def collect_episodes(
 
     written, frames, angles, stopped_by, failure = 0, 0, [], None, None
     bar = tqdm(total=wanted, unit="ep", desc=f"collect {object_name}", disable=not progress)
+
+    def write(episode: dict) -> None:  # called with signals deferred
+        nonlocal written, frames
+        journal.write_episode(root, first + written, episode, seeds[written])  # survives a kill
+        try:
+            lerobot_io.write_episode(dataset, episode, task)
+        except BaseException:
+            lerobot_io.discard_partial_episode(dataset)
+            raise
+        written += 1
+        frames += len(episode[schema.DONE])
+        angles.append(float(articulation(object_name, episode[schema.OBJECT_JOINT_POS][-1, 0])))
+
+    episodes = None
     try:
         with (
             open_executor(backend, config.workers) as executor,
@@ -255,19 +269,19 @@ def collect_episodes(
         ):
             for episode in episodes:
                 with guard.deferred():  # a signal now waits until the episode is on disk
-                    journal.write_episode(root, first + written, episode, seeds[written])  # survives a kill
-                    try:
-                        lerobot_io.write_episode(dataset, episode, task)
-                    except BaseException:
-                        lerobot_io.discard_partial_episode(dataset)
-                        raise
-                    written += 1
-                    frames += len(episode[schema.DONE])
-                    angles.append(float(articulation(object_name, episode[schema.OBJECT_JOINT_POS][-1, 0])))
+                    write(episode)
                 bar.update(1)
                 bar.set_postfix({f"mean_{articulation_unit(object_name)}": f"{np.mean(angles):.3g}"})
     except CollectionInterrupted as stop:
         stopped_by = stop.signal_name
+        # a signal between the hand-over and the deferred write (the producer already runs the next
+        # episode, which a loaded machine lets reach its end first) must not drop a finished episode
+        if episodes is not None and episodes.taken > written:
+            try:
+                with signals_deferred(reraise=False):
+                    write(episodes.last_taken)
+            except Exception as err:
+                failure = err
     except Exception as err:
         failure = err
     finally:

@@ -3,8 +3,10 @@ one is written.
 
 Both forms keep the order, hand over whole episodes only, and let the producer run at most one
 episode ahead: it starts episode k+1 when the writer takes episode k, so no finished episode waits
-unwritten behind another (a signal during a write still keeps every finished episode). Leaving the
-`with` block stops the producer after (thread) or during (process) the episode it is in.
+unwritten behind another (a signal during a write still keeps every finished episode). `taken`
+counts the episodes handed over and `last_taken` is the newest, recorded before the producer is
+told to go on: a writer stopped between a hand-over and its write still has the episode. Leaving
+the `with` block stops the producer after (thread) or during (process) the episode it is in.
 
 - `OneAheadThread`: iterates the source in a thread. For sources whose work happens elsewhere
   (worker processes, Ray tasks): the thread only waits for their results.
@@ -36,6 +38,7 @@ class OneAheadThread:
         self._taken = threading.Semaphore(0)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._fill, args=(episodes,), name="collect-ahead", daemon=True)
+        self.taken, self.last_taken = 0, None
         self._thread.start()
 
     def _hand_over(self, item) -> bool:
@@ -59,6 +62,8 @@ class OneAheadThread:
     def __iter__(self):
         while True:
             kind, value = self._slot.get()
+            if kind == "episode":
+                self.taken, self.last_taken = self.taken + 1, value
             self._taken.release()  # the next episode starts now, while this one is written
             if kind == "end":
                 return
@@ -105,6 +110,7 @@ class OneAheadProcess:
         self._conn, child = context.Pipe()
         self._process = context.Process(target=_produce, args=(episodes, child, self._conn), name="collect-ahead",
                                         daemon=True)
+        self.taken, self.last_taken = 0, None
         self._process.start()
         child.close()
 
@@ -121,6 +127,7 @@ class OneAheadProcess:
                 return
             if kind == "error":
                 raise value
+            self.taken, self.last_taken = self.taken + 1, value
             with contextlib.suppress(BrokenPipeError):  # a dead child shows at the next recv
                 self._conn.send("taken")  # the next episode starts now, while this one is written
             yield value
