@@ -75,3 +75,19 @@ def test_a_stochastic_evaluation_is_its_own_row_and_never_replaces_the_determini
     assert any(line.startswith("| handwheel | SwRL, stochastic actions |") and f"{stochastic['rmp_mean']:+.1f}%" in line
                for line in details)
     assert any(line.startswith("| handwheel | SwRL |") and f"{deterministic['rmp_mean']:+.1f}%" in line for line in details)
+
+
+def test_two_runs_of_one_method_are_both_listed_and_table_i_shows_the_first(tmp_path):
+    shipped = Path(__file__).resolve().parents[1] / "results"
+    first = shipped / "table1_cpu_dagger_100k_valves" / "baselines" / "handwheel" / "handwheel" / "vanilla"
+    second = shipped / "handwheel_seeds_cpu_dagger_100k" / "seed1" / "handwheel" / "vanilla"
+    summaries = [json.loads((run / "eval" / "handwheel" / "vanilla" / "results.json").read_text())["summary"]
+                 for run in (first, second)]
+    assert summaries[0]["rmp_mean"] != summaries[1]["rmp_mean"]
+    text = build_report([first, second], tmp_path / "report", snapshots=False).read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| handwheel valve |"))
+    assert f"**{summaries[0]['articulated_mean']:.1f} deg ({summaries[0]['rmp_mean']:+.1f}%)**" in row
+    vanilla = [line for line in text.splitlines() if line.startswith(f"| handwheel | {TITLES['vanilla']} |")]
+    assert [f"{s['rmp_mean']:+.1f}%" in line for line, s in zip(vanilla, summaries)] == [True, True]
+    # both runs evaluated Manual on the same cases: one Manual row, not two
+    assert len([line for line in text.splitlines() if line.startswith("| handwheel | Manual |")]) == 1

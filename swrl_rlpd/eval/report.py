@@ -48,18 +48,38 @@ class EvalEntry:
         return load_cases(self.folder / "cases.json")
 
 
-def find_evaluations(runs: list[Path]) -> dict[tuple[str, str], EvalEntry]:
-    """(object, method) -> its evaluation (the Table I methods and the planning baseline), with a
-    sampled-action evaluation under (object, "<method>-stochastic") so that it never stands in for
-    the deterministic one; a later run folder overrides an earlier one."""
-    found: dict[tuple[str, str], EvalEntry] = {}
+def find_evaluations(runs: list[Path]) -> list[EvalEntry]:
+    """Every evaluation under the run folders, in their order (the Table I methods, the rules and the
+    planning baseline), once each: a rule's evaluation that several runs repeat on the same cases
+    (each run's Manual) counts once."""
+    found: list[EvalEntry] = []
+    seen: set[str] = set()
     for run in runs:
         for path in sorted(run.glob("eval/*/*/results.json")):
             results = json.loads(path.read_text())
-            s = results["summary"]
-            method = f"{s['method']}{STOCHASTIC}" if s.get("stochastic") else s["method"]
-            found[(s["object"], method)] = EvalEntry(path.parent, results)
+            # what was run and what came of each case: a rule's summary also names its run's seed
+            identity = json.dumps([results.get("spec"), results.get("per_case", results["summary"])], sort_keys=True)
+            if identity not in seen:
+                seen.add(identity)
+                found.append(EvalEntry(path.parent, results))
     return found
+
+
+def _key(entry: EvalEntry) -> tuple[str, str]:
+    """(object, method), a sampled-action evaluation under "<method>-stochastic" so that it never
+    stands in for the deterministic one."""
+    s = entry.summary
+    return s["object"], f"{s['method']}{STOCHASTIC}" if s.get("stochastic") else s["method"]
+
+
+def first_evaluations(entries: list[EvalEntry]) -> dict[tuple[str, str], EvalEntry]:
+    """(object, method) -> the evaluation of the first run folder that has it: Table I shows one
+    number a cell, the run given first (list the main row first); the Evaluations table lists every
+    one."""
+    first: dict[tuple[str, str], EvalEntry] = {}
+    for entry in entries:
+        first.setdefault(_key(entry), entry)
+    return first
 
 
 def find_training_runs(runs: list[Path]) -> list[tuple[Path, dict]]:
@@ -95,13 +115,14 @@ def _table_i(evals: dict) -> list[str]:
     return lines
 
 
-def _details(evals: dict, out: Path) -> list[str]:
+def _details(entries: list[EvalEntry], out: Path) -> list[str]:
     lines = [
         "| object | method | cases | articulated mean +- std | RMP | manipulability mean | "
         "episode time [s] | terminations | checkpoint | results |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (obj, key), entry in sorted(evals.items()):
+    for entry in sorted(entries, key=_key):  # stable: a method's runs stay in the order given
+        obj, key = _key(entry)
         method = key.removesuffix(STOCHASTIC)
         if method in PLANNED_NAMES:
             continue  # the planning baseline has its own section
@@ -221,7 +242,8 @@ def build_report(runs: list[str | Path], out: str | Path, snapshots: bool = True
         raise FileNotFoundError(f"run folders not found: {', '.join(missing)}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    evals = find_evaluations(runs)
+    entries = find_evaluations(runs)
+    evals = first_evaluations(entries)
     if not evals:
         raise FileNotFoundError(
             f"no evaluations under {', '.join(map(str, runs))}: run `swrl-rlpd eval --run RUN ...` first"
@@ -233,13 +255,14 @@ def build_report(runs: list[str | Path], out: str | Path, snapshots: bool = True
         "",
         "Average articulated joint position over the evaluated cases and RMP against Manual on the",
         "same cases (per case, clipped to [-100, 100] %, then averaged). **Ours in bold** / the paper's",
-        "Table I. Runs: " + ", ".join(f"`{r}`" for r in runs) + ".",
+        "Table I. Runs: " + ", ".join(f"`{r}`" for r in runs) + ". Where several runs evaluate a method",
+        "on an object, Table I shows the first of them given, and Evaluations lists them all.",
         "",
         *_table_i(evals),
         "",
         "## Evaluations",
         "",
-        *_details(evals, out),
+        *_details(entries, out),
         *seeds_section(runs),
         *_planning(evals, out),
         "",
