@@ -18,7 +18,7 @@ from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.registration import ENV_IDS
 from swrl_rlpd.eval import plots
 from swrl_rlpd.eval.evaluate import PolicySpec, render_final_pose
-from swrl_rlpd.eval.seeds import seeds_section
+from swrl_rlpd.eval.seeds import run_labels, seeds_section
 from swrl_rlpd.eval.paper_table import (
     OBJECT_TITLES,
     OBJECTS,
@@ -117,11 +117,13 @@ def _table_i(evals: dict) -> list[str]:
 
 def _details(entries: list[EvalEntry], out: Path) -> list[str]:
     lines = [
-        "| object | method | cases | articulated mean +- std | RMP | manipulability mean | "
+        "| object | method | run | cases | articulated mean +- std | RMP | manipulability mean | "
         "episode time [s] | terminations | checkpoint | results |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for entry in sorted(entries, key=_key):  # stable: a method's runs stay in the order given
+    entries = sorted(entries, key=_key)  # stable: a method's runs stay in the order given
+    runs = run_labels([(e.folder, _key(e)[0], _key(e)[1].removesuffix(STOCHASTIC)) for e in entries])
+    for entry, run in zip(entries, runs):
         obj, key = _key(entry)
         method = key.removesuffix(STOCHASTIC)
         if method in PLANNED_NAMES:
@@ -133,7 +135,7 @@ def _details(entries: list[EvalEntry], out: Path) -> list[str]:
         checkpoint = entry.results["spec"].get("checkpoint") or "-"
         rel = Path(_relative(entry.folder, out))
         lines.append(
-            f"| {obj} | {title} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
+            f"| {obj} | {title} | {run} | {s['n_cases']} | {_fmt(s['articulated_mean'], prismatic)} "
             f"+- {_fmt(s['articulated_std'], prismatic)} | {s['rmp_mean']:+.1f}% | "
             f"{s['manipulability_mean']:.4f} | {s['episode_time_mean_s']:.2f} | {terminations} | "
             f"`{checkpoint}` | [{rel}]({rel / 'results.json'}) |"

@@ -94,6 +94,23 @@ def _labels(keys) -> dict:
     return labels
 
 
+def run_labels(evaluations: list[tuple[Path, str, str]]) -> list[str]:
+    """For (evaluation folder RUN/eval/<object>/<method>, object, method): the training seed of RUN
+    and the flags that set its setting apart from the method's other settings among them, as the
+    seeds section names its rows ("-" for a rule or a run that names no trainer)."""
+    found = [_trainer_seed_setting(folder.parents[2]) for folder, _, _ in evaluations]
+    keys = [(obj, method, f[2]) for (_, obj, method), f in zip(evaluations, found) if f and f[0] == method]
+    labels = _labels(keys)
+    out = []
+    for (_, obj, method), f in zip(evaluations, found):
+        if not f or f[0] != method:
+            out.append("-")
+            continue
+        flags = labels[obj, method, f[2]]
+        out.append(f"seed {f[1]}" + (f", {flags}" if flags else ""))
+    return out
+
+
 def _per_case(folder: Path) -> tuple[list[float], list]:
     results = json.loads((folder / "results.json").read_text())
     cases = json.loads((folder / "cases.json").read_text()) if (folder / "cases.json").exists() else None
