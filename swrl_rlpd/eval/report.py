@@ -51,18 +51,16 @@ class EvalEntry:
 def find_evaluations(runs: list[Path]) -> list[EvalEntry]:
     """Every evaluation under the run folders, in their order (the Table I methods, the rules and the
     planning baseline), once each: a rule's evaluation that several runs repeat on the same cases
-    (each run's Manual) counts once."""
-    found: list[EvalEntry] = []
-    seen: set[str] = set()
+    (each run's Manual) counts once, from the last of those folders (`compare` gives Manual's own
+    folder last)."""
+    found: dict[str, EvalEntry] = {}
     for run in runs:
         for path in sorted(run.glob("eval/*/*/results.json")):
             results = json.loads(path.read_text())
             # what was run and what came of each case: a rule's summary also names its run's seed
             identity = json.dumps([results.get("spec"), results.get("per_case", results["summary"])], sort_keys=True)
-            if identity not in seen:
-                seen.add(identity)
-                found.append(EvalEntry(path.parent, results))
-    return found
+            found[identity] = EvalEntry(path.parent, results)  # keeps the first one's place in the order
+    return list(found.values())
 
 
 def _key(entry: EvalEntry) -> tuple[str, str]:

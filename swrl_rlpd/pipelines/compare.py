@@ -255,7 +255,7 @@ def evaluate_object(config: CompareConfig, object_name: str, backend: BackendCon
             evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed,
                             backend=backend)
         runs.append(run)
-    # last: the report takes a later folder's evaluation over an earlier one's, so Manual's row
+    # last: of the identical Manual evaluations the report lists the last folder's, so Manual's row
     # links to its own folder, not to a method's copy
     return runs + [manual_run]
 
