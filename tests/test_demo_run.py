@@ -22,7 +22,9 @@ def test_demo_writes_every_output_and_replaces_only_its_own_folder(tmp_path, cap
         assert (run / path).is_file(), path
     assert json.loads((run / "config.json").read_text())["run"]["dataset"] == [config.dataset]
     assert json.loads((out / MARKER).read_text())["steps"] == 40
-    assert str(report) in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert str(report) in printed
+    assert "episodes ending at an arm joint limit" in printed and "of 1\n" in printed
     run_demo(config)  # a rerun replaces the demo's own folder
     foreign = tmp_path / "not_a_demo"
     foreign.mkdir()

@@ -2,11 +2,13 @@
 
 1. Manual demonstrations: the shipped `datasets/handwheel_manual` (collected into the demo folder
    when it is missing);
-2. SwRL training on the handwheel valve (the best CPU variant, preset `cpu-dagger`: behaviour
-   cloning of the S_K actor toward the Manual rule on every row, of the S_R actor on the
-   demonstrations, the S_R rotations clamped at 0.1 rad; 1:1 offline Manual data; the two policies
-   in parallel threads), briefly;
-3. evaluation of SwRL and Manual on the same few cases, in parallel workers;
+2. SwRL training on the handwheel valve (the best CPU variant on the paper's metric, preset
+   `cpu-dagger-nocut`: behaviour cloning of the S_K actor on every row toward the Manual rule
+   without its near-limit cut, of the S_R actor on the demonstrations, the S_R rotations clamped at
+   0.1 rad; 1:1 offline Manual data; the two policies in parallel threads), briefly;
+3. evaluation of SwRL and Manual on the same few cases, in parallel workers (the printout counts
+   the episodes that end at an arm joint limit too: the metric does not, and this preset drives
+   into them; `--preset cpu-dagger` keeps to them);
 4. the report (Table I beside the paper's, plots, a snapshot).
 
 Everything goes to `--out` (runs/demo): `swrl/` (config, logs, checkpoint, eval results) and
@@ -37,7 +39,7 @@ class DemoConfig:
     workers: int = dataclasses.field(default=2, metadata={"help": "evaluation worker processes"})
     dataset: str = dataclasses.field(default=str(SHIPPED_ROOT / "handwheel_manual"), metadata={"help": "Manual LeRobot dataset"})
     collect_episodes: int = dataclasses.field(default=4, metadata={"help": "episodes to collect if the dataset is missing"})
-    preset: str = dataclasses.field(default="cpu-dagger", metadata={"help": "SwRL preset (see `train swrl --help`)"})
+    preset: str = dataclasses.field(default="cpu-dagger-nocut", metadata={"help": "SwRL preset (see `train swrl --help`)"})
     seed: int = 0
 
 
@@ -89,6 +91,9 @@ def run_demo(config: DemoConfig) -> Path:
     manual = read_results(run / "eval" / "handwheel" / "manual")["summary"]
     print(f"[demo] SwRL: {s['articulated_mean']:.1f} deg on average against Manual's {manual['articulated_mean']:.1f} deg "
           f"on the same {len(cases)} cases: RMP {s['rmp_mean']:+.1f}%")
+    limits = [summary["terminations"].get("joint_limit", 0) for summary in (s, manual)]
+    print(f"[demo] episodes ending at an arm joint limit (a failure the metric does not count): SwRL {limits[0]}, "
+          f"Manual {limits[1]} of {len(cases)}")
     print(f"[demo] done in {time.monotonic() - t0:.0f} s. Outputs:")
     print(f"  report:      {report}")
     print(f"  training:    {run}/config.json, {run}/train_log.csv, {run}/checkpoint/")
