@@ -77,6 +77,12 @@ def test_a_stochastic_evaluation_is_its_own_row_and_never_replaces_the_determini
     assert any(line.startswith("| handwheel | SwRL |") and f"{deterministic['rmp_mean']:+.1f}%" in line for line in details)
 
 
+def _evaluation_rows(text: str, title: str) -> list[str]:
+    """The handwheel rows of one method in the report's Evaluations table."""
+    section = text.split("## Evaluations", 1)[1].split("\n## ", 1)[0]
+    return [line for line in section.splitlines() if line.startswith(f"| handwheel | {title} |")]
+
+
 def test_two_runs_of_one_method_are_both_listed_and_table_i_shows_the_first(tmp_path):
     shipped = Path(__file__).resolve().parents[1] / "results"
     first = shipped / "table1_cpu_dagger_100k_valves" / "baselines" / "handwheel" / "handwheel" / "vanilla"
@@ -87,8 +93,7 @@ def test_two_runs_of_one_method_are_both_listed_and_table_i_shows_the_first(tmp_
     text = build_report([first, second], tmp_path / "report", snapshots=False).read_text()
     row = next(line for line in text.splitlines() if line.startswith("| handwheel valve |"))
     assert f"**{summaries[0]['articulated_mean']:.1f} deg ({summaries[0]['rmp_mean']:+.1f}%)**" in row
-    evaluations = text.split("## Evaluations", 1)[1].split("\n## ", 1)[0]
-    vanilla = [line for line in evaluations.splitlines() if line.startswith(f"| handwheel | {TITLES['vanilla']} |")]
+    vanilla = _evaluation_rows(text, TITLES["vanilla"])
     assert [f"{s['rmp_mean']:+.1f}%" in line for line, s in zip(vanilla, summaries)] == [True, True]
     assert [line.split(" | ")[2] for line in vanilla] == ["seed 0", "seed 1"]  # the run each came from
     # both runs evaluated Manual on the same cases: one Manual row, not two
@@ -100,8 +105,7 @@ def test_the_evaluations_table_names_the_flags_that_set_a_runs_setting_apart(tmp
     plain = shipped / "table1_cpu_dagger_100k_valves" / "baselines" / "handwheel" / "handwheel" / "vanilla"
     labelled = shipped / "vanilla_bc_rows_all_cpu_dagger_100k" / "handwheel_seed1" / "handwheel" / "vanilla"
     text = build_report([plain, labelled], tmp_path / "report", snapshots=False).read_text()
-    evaluations = text.split("## Evaluations", 1)[1].split("\n## ", 1)[0]
-    runs = [line.split(" | ")[2] for line in evaluations.splitlines() if line.startswith(f"| handwheel | {TITLES['vanilla']} |")]
+    runs = [line.split(" | ")[2] for line in _evaluation_rows(text, TITLES["vanilla"])]
     assert runs == ["seed 0", "seed 1, --vanilla-bc-rows all"]
     manual = next(line for line in text.splitlines() if line.startswith("| handwheel | Manual |"))
     assert manual.split(" | ")[2] == "-"  # a rule has no training run

@@ -120,10 +120,10 @@ def _details(entries: list[EvalEntry], out: Path) -> list[str]:
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     entries = sorted(entries, key=_key)  # stable: a method's runs stay in the order given
-    runs = run_labels([(e.folder, _key(e)[0], _key(e)[1].removesuffix(STOCHASTIC)) for e in entries])
-    for entry, run in zip(entries, runs):
-        obj, key = _key(entry)
-        method = key.removesuffix(STOCHASTIC)
+    keys = [_key(e) for e in entries]
+    methods = [key.removesuffix(STOCHASTIC) for _, key in keys]
+    runs = run_labels([(e.folder, obj, method) for e, (obj, _), method in zip(entries, keys, methods)])
+    for entry, (obj, key), method, run in zip(entries, keys, methods, runs):
         if method in PLANNED_NAMES:
             continue  # the planning baseline has its own section
         title = TITLES[method] + (", stochastic actions" if key != method else "")
