@@ -95,3 +95,15 @@ def test_rotation_only_preset_holds_the_door_translation_and_leaves_the_valves_a
     assert valve.pop("max_trans_offset") == 0.0 and valve == env_settings_for(_run(tmp_path, "w", preset="cpu-dagger"))
     for valve_env in (ENV, "swrl_rlpd/LeverValve-v0"):
         assert min(gym.make(valve_env).unwrapped.subspaces.redundant) >= ROTATION
+
+
+def test_the_wide_nocut_preset_trains_with_the_default_clamp_and_the_nocut_labels(tmp_path):
+    """`cpu-dagger-nocut-wide` is `cpu-dagger-nocut` without the tight S_R rotation clamp."""
+    wide, nocut = PRESETS["cpu-dagger-nocut-wide"], PRESETS["cpu-dagger-nocut"]
+    assert {k: v for k, v in wide.items() if k != "env"} == {k: v for k, v in nocut.items() if k != "env"}
+    trainer = SwRLTrainer("swrl", _run(tmp_path, "wide", preset="cpu-dagger-nocut-wide"),
+                          agent_config_for("cpu-dagger-nocut-wide", **TINY))
+    assert trainer.env.unwrapped.config.max_rot_offset == DEFAULT_CLAMP
+    assert trainer.expert.near_limit_cut is False
+    tight = SwRLTrainer("swrl", _run(tmp_path, "tight", preset="cpu-dagger-nocut"), agent_config_for("cpu-dagger-nocut", **TINY))
+    assert tight.env.unwrapped.config.max_rot_offset < DEFAULT_CLAMP

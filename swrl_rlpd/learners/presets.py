@@ -24,6 +24,8 @@
 - `cpu-dagger-nocut`: `cpu-dagger` with the labels from the Manual rule without its near-limit
   force cut (`manual-nocut`): the band rule alone. A learner variant for the articulated-position
   metric, which counts how far the object turned even where the episode then ends at a joint limit.
+- `cpu-dagger-nocut-wide`: `cpu-dagger-nocut` without the 0.1 rad clamp on the S_R rotations (the
+  env's 0.6 rad): the S_R policy may tilt the hand away from the wrist's joint limit.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -129,6 +131,16 @@ PRESETS["cpu-dagger-rot"] = {**PRESETS["cpu-dagger"], "env": {**PRESETS["cpu-dag
 # (results/manual_nocut_valves/). `cpu-dagger`'s labels carry the cut into SwRL's S_K policy on
 # every row; here they are the band rule's choice.
 PRESETS["cpu-dagger-nocut"] = {**PRESETS["cpu-dagger"], "dagger_rule": "manual-nocut"}
+# The named task variant that gives the S_R policy its room back (issue: the force policy): the
+# 0.1 rad clamp of `cpu-td3bc-tight` was set because the S_R poses past it led the cut-cloned force
+# policy into the large decrease; with the no-cut labels that cause is gone, and a fixed S_R tilt of
+# 0.3 rad about the handle's bar axis lets the no-cut rule turn the handwheel 4.5 % further (the
+# best of five fixed tilts per case: 18 % further; benchmarks/sr_posture_probe.py). The clamp is
+# the env's default 0.6 rad.
+PRESETS["cpu-dagger-nocut-wide"] = {
+    **PRESETS["cpu-dagger-nocut"],
+    "env": {k: v for k, v in PRESETS["cpu-dagger-nocut"]["env"].items() if k != "max_rot_offset"},
+}
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows")
