@@ -107,3 +107,6 @@ def test_the_wide_nocut_preset_trains_with_the_default_clamp_and_the_nocut_label
     assert trainer.expert.near_limit_cut is False
     tight = SwRLTrainer("swrl", _run(tmp_path, "tight", preset="cpu-dagger-nocut"), agent_config_for("cpu-dagger-nocut", **TINY))
     assert tight.env.unwrapped.config.max_rot_offset < DEFAULT_CLAMP
+    mid = PRESETS["cpu-dagger-nocut-mid"]
+    assert {k: v for k, v in mid.items() if k != "env"} == {k: v for k, v in nocut.items() if k != "env"}
+    assert env_settings_for(_run(tmp_path, "mid", preset="cpu-dagger-nocut-mid"))["max_rot_offset"] == 0.3

@@ -25,7 +25,8 @@
   force cut (`manual-nocut`): the band rule alone. A learner variant for the articulated-position
   metric, which counts how far the object turned even where the episode then ends at a joint limit.
 - `cpu-dagger-nocut-wide`: `cpu-dagger-nocut` without the 0.1 rad clamp on the S_R rotations (the
-  env's 0.6 rad): the S_R policy may tilt the hand away from the wrist's joint limit.
+  env's 0.6 rad): the S_R policy may tilt the hand away from the wrist's joint limit;
+  `cpu-dagger-nocut-mid` the same with the clamp at 0.3 rad.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -141,6 +142,10 @@ PRESETS["cpu-dagger-nocut-wide"] = {
     **PRESETS["cpu-dagger-nocut"],
     "env": {k: v for k, v in PRESETS["cpu-dagger-nocut"]["env"].items() if k != "max_rot_offset"},
 }
+# The same with the clamp at 0.3 rad, the probe's best fixed tilt: the 0.6 rad clamp also lets the
+# S_R exploration reach the tilts that drop the grasp (-0.5 rad about the closing axis: 35 of 40
+# probe cases lost it).
+PRESETS["cpu-dagger-nocut-mid"] = {**PRESETS["cpu-dagger-nocut"], "env": {**PRESETS["cpu-dagger-nocut"]["env"], "max_rot_offset": 0.3}}
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows")

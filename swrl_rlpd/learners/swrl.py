@@ -118,7 +118,9 @@ class SwRLConfig:
     )
     preset: str = dataclasses.field(
         default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
-                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger', 'cpu-dagger-rot', 'cpu-dagger-nocut' or 'paper' (the paper's sizes and cadence, for a GPU)"}
+                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger', 'cpu-dagger-rot', "
+                                         "'cpu-dagger-nocut', 'cpu-dagger-nocut-wide', 'cpu-dagger-nocut-mid' or 'paper' "
+                                         "(the paper's sizes and cadence, for a GPU)"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
