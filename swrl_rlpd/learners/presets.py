@@ -135,16 +135,17 @@ PRESETS["cpu-dagger-nocut"] = {**PRESETS["cpu-dagger"], "dagger_rule": "manual-n
 # The named task variant that gives the S_R policy its room back (issue: the force policy): the
 # 0.1 rad clamp of `cpu-td3bc-tight` was set because the S_R poses past it led the cut-cloned force
 # policy into the large decrease; with the no-cut labels that cause is gone, and a fixed S_R tilt of
-# 0.3 rad about the handle's bar axis lets the no-cut rule turn the handwheel 4.5 % further (the
-# best of five fixed tilts per case: 18 % further; benchmarks/sr_posture_probe.py). The clamp is
-# the env's default 0.6 rad.
+# 0.3 rad about the handle's bar axis lifts the no-cut rule on the handwheel from +12.5 % to +16.4 %
+# against Manual (the best of seven fixed tilts per case: +30.8 %;
+# results/handwheel_cpu_dagger_nocut_wide_100k/sr_posture_probe.py). The clamp is the env's default
+# 0.6 rad. Measured there, 100k steps, seed 0: SwRL +5.1 % (its S_R policy tilts far both ways).
 PRESETS["cpu-dagger-nocut-wide"] = {
     **PRESETS["cpu-dagger-nocut"],
     "env": {k: v for k, v in PRESETS["cpu-dagger-nocut"]["env"].items() if k != "max_rot_offset"},
 }
 # The same with the clamp at 0.3 rad, the probe's best fixed tilt: the 0.6 rad clamp also lets the
-# S_R exploration reach the tilts that drop the grasp (-0.5 rad about the closing axis: 35 of 40
-# probe cases lost it).
+# S_R exploration reach the tilts that drop the grasp (held at -0.3 rad about the closing axis the
+# probe lost it in 25 of 120 cases). Measured there: SwRL +14.6 %, +2.0 +- 2.1 % above its S_K half.
 PRESETS["cpu-dagger-nocut-mid"] = {**PRESETS["cpu-dagger-nocut"], "env": {**PRESETS["cpu-dagger-nocut"]["env"], "max_rot_offset": 0.3}}
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set

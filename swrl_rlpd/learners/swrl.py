@@ -117,10 +117,8 @@ class SwRLConfig:
         default=None, metadata={"help": "offline share of S_R batches (default as for S_K)"}
     )
     preset: str = dataclasses.field(
-        default="cpu", metadata={"help": "a preset of learners/presets.py: 'cpu' (the paper's recipe at CPU size), 'cpu-bc', "
-                                         "'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger', 'cpu-dagger-rot', "
-                                         "'cpu-dagger-nocut', 'cpu-dagger-nocut-wide', 'cpu-dagger-nocut-mid' or 'paper' "
-                                         "(the paper's sizes and cadence, for a GPU)"}
+        default="cpu", metadata={"help": f"a preset of learners/presets.py, one of {', '.join(PRESETS)}: 'cpu' is "
+                                         "the paper's recipe at CPU size, 'paper' the paper's sizes and cadence, for a GPU"}
     )
     update_every: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "env steps between update rounds (default from the preset)"}

@@ -65,7 +65,7 @@ class CompareConfig:
                   "(Manual is always evaluated)"},
     )
     steps: int = dataclasses.field(default=20_000, metadata={"help": "env steps per RL training run"})
-    preset: str = dataclasses.field(default="cpu", metadata={"help": "SwRL preset: 'cpu', 'cpu-bc', 'cpu-bc-progress', 'cpu-td3bc', 'cpu-td3bc-tight', 'cpu-dagger', 'cpu-dagger-rot', 'cpu-dagger-nocut', 'cpu-dagger-nocut-wide', 'cpu-dagger-nocut-mid' or 'paper' (see train swrl)"})
+    preset: str = dataclasses.field(default="cpu", metadata={"help": "SwRL preset of learners/presets.py ('cpu', 'paper', ...; `train swrl --help` lists them)"})
     offline_ratio: Optional[float] = dataclasses.field(
         default=None,
         metadata={"help": "offline share of every RL batch, from the shipped datasets/<object>_manual "

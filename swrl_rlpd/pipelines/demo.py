@@ -2,7 +2,7 @@
 
 1. Manual demonstrations: the shipped `datasets/handwheel_manual` (collected into the demo folder
    when it is missing);
-2. SwRL training on the handwheel valve (the best CPU variant on the paper's metric, preset
+2. SwRL training on the handwheel valve (the best CPU variant on the paper's metric over two seeds, preset
    `cpu-dagger-nocut`: behaviour cloning of the S_K actor on every row toward the Manual rule
    without its near-limit cut, of the S_R actor on the demonstrations, the S_R rotations clamped at
    0.1 rad; 1:1 offline Manual data; the two policies in parallel threads), briefly;
