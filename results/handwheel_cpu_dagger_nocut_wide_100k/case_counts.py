@@ -1,8 +1,12 @@
 # usage: case_counts.py A/per_case.csv B/per_case.csv: in how many cases A turned the object further
-# than B and less far (by more than 0.5 deg), and how many of A's and B's episodes lost the grasp.
-import csv, sys
+# than B and less far (by more than 0.5 deg), how many of A's and B's episodes lost the grasp, and
+# A's per-case RMP minus B's (mean +- standard error over the cases), as `report` pairs them.
+import csv, statistics, sys
 
 a, b = ({int(r["case"]): r for r in csv.DictReader(open(p))} for p in sys.argv[1:3])
 diff = [float(a[c]["articulated"]) - float(b[c]["articulated"]) for c in a]
 lost = [sum(r["termination"] == "grasp_lost" for r in x.values()) for x in (a, b)]
-print(f"further {sum(d > 0.5 for d in diff)}, less {sum(d < -0.5 for d in diff)}, grasps lost {lost[0]} / {lost[1]}")
+rmp = [float(a[c]["rmp"]) - float(b[c]["rmp"]) for c in a]
+se = statistics.stdev(rmp) / len(rmp) ** 0.5
+print(f"further {sum(d > 0.5 for d in diff)}, less {sum(d < -0.5 for d in diff)}, grasps lost {lost[0]} / {lost[1]}, "
+      f"RMP difference {statistics.mean(rmp):+.1f} +- {se:.1f} %")
