@@ -1,6 +1,7 @@
 # usage: case_counts.py A/per_case.csv B/per_case.csv: in how many cases A turned the object further
-# than B and less far (by more than 0.5 deg), how many of A's and B's episodes lost the grasp, and
-# A's per-case RMP minus B's (mean +- standard error over the cases), as `report` pairs them.
+# than B and less far (by more than 0.5 deg) and by how much on average, how many of A's and B's
+# episodes lost the grasp, and A's per-case RMP minus B's (mean +- standard error over the cases),
+# as `report` pairs them.
 import csv, statistics, sys
 
 a, b = ({int(r["case"]): r for r in csv.DictReader(open(p))} for p in sys.argv[1:3])
@@ -8,5 +9,7 @@ diff = [float(a[c]["articulated"]) - float(b[c]["articulated"]) for c in a]
 lost = [sum(r["termination"] == "grasp_lost" for r in x.values()) for x in (a, b)]
 rmp = [float(a[c]["rmp"]) - float(b[c]["rmp"]) for c in a]
 se = statistics.stdev(rmp) / len(rmp) ** 0.5
-print(f"further {sum(d > 0.5 for d in diff)}, less {sum(d < -0.5 for d in diff)}, grasps lost {lost[0]} / {lost[1]}, "
+further, less = [d for d in diff if d > 0.5], [d for d in diff if d < -0.5]
+print(f"further {len(further)} (by {statistics.mean(further or [0]):.1f} on average), "
+      f"less {len(less)} (by {-statistics.mean(less or [0]):.1f}), grasps lost {lost[0]} / {lost[1]}, "
       f"RMP difference {statistics.mean(rmp):+.1f} +- {se:.1f} %")
