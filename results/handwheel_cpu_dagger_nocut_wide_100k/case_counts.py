@@ -1,7 +1,7 @@
 # usage: case_counts.py A/per_case.csv B/per_case.csv: in how many cases A turned the object further
 # than B and less far (by more than 0.5 deg) and by how much on average, how many of A's and B's
-# episodes lost the grasp, and A's per-case RMP minus B's (mean +- standard error over the cases),
-# as `report` pairs them.
+# episodes lost the grasp, in how many of the "less" cases both ended at a joint limit, and A's
+# per-case RMP minus B's (mean +- standard error over the cases), as `report` pairs them.
 import csv, statistics, sys
 
 a, b = ({int(r["case"]): r for r in csv.DictReader(open(p))} for p in sys.argv[1:3])
@@ -10,6 +10,7 @@ lost = [sum(r["termination"] == "grasp_lost" for r in x.values()) for x in (a, b
 rmp = [float(a[c]["rmp"]) - float(b[c]["rmp"]) for c in a]
 se = statistics.stdev(rmp) / len(rmp) ** 0.5
 further, less = [d for d in diff if d > 0.5], [d for d in diff if d < -0.5]
+both_limit = sum(d < -0.5 and a[c]["termination"] == b[c]["termination"] == "joint_limit" for c, d in zip(a, diff))
 print(f"further {len(further)} (by {statistics.mean(further or [0]):.1f} on average), "
-      f"less {len(less)} (by {-statistics.mean(less or [0]):.1f}), grasps lost {lost[0]} / {lost[1]}, "
+      f"less {len(less)} (by {-statistics.mean(less or [0]):.1f}; {both_limit} of them end at a joint limit for both), grasps lost {lost[0]} / {lost[1]}, "
       f"RMP difference {statistics.mean(rmp):+.1f} +- {se:.1f} %")
