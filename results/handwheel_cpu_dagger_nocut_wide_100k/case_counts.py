@@ -5,12 +5,14 @@
 import csv, statistics, sys
 
 a, b = ({int(r["case"]): r for r in csv.DictReader(open(p))} for p in sys.argv[1:3])
-diff = [float(a[c]["articulated"]) - float(b[c]["articulated"]) for c in a]
+diff = {c: float(a[c]["articulated"]) - float(b[c]["articulated"]) for c in a}
+further = [d for d in diff.values() if d > 0.5]
+less = [c for c, d in diff.items() if d < -0.5]
+both_limit = sum(a[c]["termination"] == b[c]["termination"] == "joint_limit" for c in less)
 lost = [sum(r["termination"] == "grasp_lost" for r in x.values()) for x in (a, b)]
 rmp = [float(a[c]["rmp"]) - float(b[c]["rmp"]) for c in a]
 se = statistics.stdev(rmp) / len(rmp) ** 0.5
-further, less = [d for d in diff if d > 0.5], [d for d in diff if d < -0.5]
-both_limit = sum(d < -0.5 and a[c]["termination"] == b[c]["termination"] == "joint_limit" for c, d in zip(a, diff))
 print(f"further {len(further)} (by {statistics.mean(further or [0]):.1f} on average), "
-      f"less {len(less)} (by {-statistics.mean(less or [0]):.1f}; {both_limit} of them end at a joint limit for both), grasps lost {lost[0]} / {lost[1]}, "
+      f"less {len(less)} (by {-statistics.mean([diff[c] for c in less] or [0]):.1f}; "
+      f"{both_limit} of them end at a joint limit for both), grasps lost {lost[0]} / {lost[1]}, "
       f"RMP difference {statistics.mean(rmp):+.1f} +- {se:.1f} %")
