@@ -50,6 +50,18 @@ def test_cpu_preset_temperatures_per_policy_and_flags_win(tmp_path):
     assert vanilla.agents["vanilla"].config.init_alpha == cpu["policies"]["sr"]["init_alpha"]
 
 
+def test_sr_discount_is_its_own_setting(tmp_path):
+    long = _trainer(tmp_path / "long", preset="cpu-dagger-nocut-mid-long")
+    assert long.agents["sr"].config.gamma == 0.998
+    assert long.agents["sk"].config.gamma == 0.99  # the force policy keeps the shared discount
+    flagged = _trainer(tmp_path / "flag", sr_gamma=0.5)
+    assert flagged.agents["sr"].config.gamma == 0.5 and flagged.agents["sk"].config.gamma == 0.99
+    assert flagged.agents["sr"].loss.config.gamma == 0.5  # the one the critic's target reads
+    assert _trainer(tmp_path / "vanilla", "vanilla", sr_gamma=0.5).agents["vanilla"].config.gamma == 0.5
+    with pytest.raises(ValueError, match="gamma must be in"):
+        _trainer(tmp_path / "bad", sr_gamma=1.0)
+
+
 def test_overrides_are_saved_with_the_run_and_only_for_its_policies(tmp_path):
     t = _trainer(tmp_path, "swrl-sk")
     assert set(t.agents) == {"sk"} and "sr" not in t.policy_overrides

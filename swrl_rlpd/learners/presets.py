@@ -27,6 +27,8 @@
 - `cpu-dagger-nocut-wide`: `cpu-dagger-nocut` without the 0.1 rad clamp on the S_R rotations (the
   env's 0.6 rad): the S_R policy may tilt the hand away from the wrist's joint limit;
   `cpu-dagger-nocut-mid` the same with the clamp at 0.3 rad.
+- `cpu-dagger-nocut-mid-long`: `cpu-dagger-nocut-mid` with the S_R critic's discount at 0.998
+  instead of 0.99, so that it sees the joint limit at the end of an episode.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -147,9 +149,20 @@ PRESETS["cpu-dagger-nocut-wide"] = {
 # S_R exploration reach the tilts that drop the grasp (held at -0.3 rad about the closing axis the
 # probe lost it in 25 of 120 cases). Measured there: SwRL +14.6 %, +2.0 +- 2.1 % above its S_K half.
 PRESETS["cpu-dagger-nocut-mid"] = {**PRESETS["cpu-dagger-nocut"], "env": {**PRESETS["cpu-dagger-nocut"]["env"], "max_rot_offset": 0.3}}
+# The named learner variant that lets the S_R critic see the end of the episode (issue: the force
+# policy): R_SR pays for keeping the task going, and the handwheel episodes of `cpu-dagger-nocut-mid`
+# end at a joint limit after a median 622 policy steps (of 800). At gamma 0.99 the -100 there is
+# worth 100 * 0.99^622 = 0.2 from the start, and ending 58 steps later 0.1 more: a tilt chosen early
+# cannot pay in the S_R critic's eyes. At 0.998 (a 500-step horizon) they are worth 29 and 16. The
+# S_K policy keeps 0.99 (its band reward is immediate).
+PRESETS["cpu-dagger-nocut-mid-long"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "gamma": 0.998}},
+}
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma")
 
 
 def policy_overrides(run) -> dict[str, dict]:

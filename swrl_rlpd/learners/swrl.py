@@ -144,6 +144,9 @@ class SwRLConfig:
     sr_bc_weight: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "behaviour-cloning weight of the S_R actor on offline rows (default from the preset)"}
     )
+    sr_gamma: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "discount of the S_R policy's critic (default from the preset, else 0.99)"}
+    )
     sk_bc_rows: Optional[str] = dataclasses.field(
         default=None,
         metadata={"help": "rows of the S_K behaviour cloning: 'offline' (the demonstrations) or 'all' (every row, "
