@@ -154,7 +154,10 @@ PRESETS["cpu-dagger-nocut-mid"] = {**PRESETS["cpu-dagger-nocut"], "env": {**PRES
 # end at a joint limit after a median 622 policy steps (of 800). At gamma 0.99 the -100 there is
 # worth 100 * 0.99^622 = 0.2 from the start, and ending 58 steps later 0.1 more: a tilt chosen early
 # cannot pay in the S_R critic's eyes. At 0.998 (a 500-step horizon) they are worth 29 and 16. The
-# S_K policy keeps 0.99 (its band reward is immediate).
+# S_K policy keeps 0.99 (its band reward is immediate). Measured (100k env steps,
+# results/handwheel_cpu_dagger_nocut_wide_100k/long_seed*, results/lever_cpu_dagger_nocut_100k/long_seed0):
+# worse than 0.99 on both valves, handwheel +11.7 % and +6.5 % (seeds 0, 1; `-mid` +14.6, +13.0),
+# lever +2.5 % (`-mid` +6.8 %); kept as a measured setting, not a recommendation.
 PRESETS["cpu-dagger-nocut-mid-long"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
