@@ -10,22 +10,10 @@ import numpy as np
 import swrl_rlpd  # noqa: F401
 from swrl_rlpd.envs import observation as layout
 from swrl_rlpd.envs.cases import load_cases
-from swrl_rlpd.policies.manual import ManualPolicy
+from tilted_rule import TiltedNoCutRule  # this folder's
 
 TILTS = [(0.0, 0.0), (0.3, 0.0), (-0.3, 0.0), (0.0, 0.3)]
 THRESHOLD = 0.98  # EnvConfig.joint_limit_threshold
-
-
-class TiltedNoCutRule(ManualPolicy):
-    def __init__(self, env, tilt):
-        super().__init__(env, near_limit_cut=False)
-        self.base, self.tilt = env.unwrapped, np.asarray(tilt)
-
-    def act(self, obs):
-        action = super().act(obs)
-        planner = self.base.planner
-        action["redundant"] = np.clip(4.0 * (self.tilt - np.asarray(planner.offset)) - 3.0 * np.asarray(planner.rate), -1, 1).astype(np.float32)
-        return action
 
 
 def episode(env, policy, case, seed):

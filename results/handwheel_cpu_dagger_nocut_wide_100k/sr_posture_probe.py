@@ -9,23 +9,9 @@ import swrl_rlpd  # noqa: F401
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval import metrics
 from swrl_rlpd.eval.evaluate import run_episode
-from swrl_rlpd.policies.manual import ManualPolicy
+from tilted_rule import TiltedNoCutRule  # this folder's
 
 TILTS = [(0.0, 0.0), (0.3, 0.0), (-0.3, 0.0), (0.0, 0.3), (0.0, -0.3), (0.5, 0.0), (-0.5, 0.0)]
-
-
-class TiltedNoCutRule(ManualPolicy):
-    def __init__(self, env, tilt):
-        super().__init__(env, near_limit_cut=False)
-        self.base, self.tilt = env.unwrapped, np.asarray(tilt)  # its planner is built at reset
-
-    def act(self, obs):
-        action = super().act(obs)
-        planner = self.base.planner
-        offset, rate = np.asarray(planner.offset), np.asarray(planner.rate)
-        action["redundant"] = np.clip(4.0 * (self.tilt - offset) - 3.0 * rate, -1, 1).astype(np.float32)
-        return action
-
 
 obj, env_id = sys.argv[1], sys.argv[2]
 folder = f"results/manual_nocut_valves/{obj}/eval/{obj}/manual"
