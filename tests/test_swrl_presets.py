@@ -52,8 +52,9 @@ def test_cpu_preset_temperatures_per_policy_and_flags_win(tmp_path):
 
 def test_sr_discount_is_its_own_setting(tmp_path):
     long = _trainer(tmp_path / "long", preset="cpu-dagger-nocut-mid-long")
-    assert long.agents["sr"].config.gamma == 0.998
-    assert long.agents["sk"].config.gamma == 0.99  # the force policy keeps the shared discount
+    long_sr_gamma = PRESETS["cpu-dagger-nocut-mid-long"]["policies"]["sr"]["gamma"]
+    assert long.agents["sr"].config.gamma == long_sr_gamma != TQCConfig().gamma
+    assert long.agents["sk"].config.gamma == TQCConfig().gamma  # the force policy keeps the shared discount
     flagged = _trainer(tmp_path / "flag", sr_gamma=0.5)
     assert flagged.agents["sr"].config.gamma == 0.5 and flagged.agents["sk"].config.gamma == 0.99
     assert flagged.agents["sr"].loss.config.gamma == 0.5  # the one the critic's target reads

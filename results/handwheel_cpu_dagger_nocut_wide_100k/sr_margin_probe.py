@@ -13,20 +13,20 @@ from swrl_rlpd.envs.cases import load_cases
 from tilted_rule import TiltedNoCutRule  # this folder's
 
 TILTS = [(0.0, 0.0), (0.3, 0.0), (-0.3, 0.0), (0.0, 0.3)]
-THRESHOLD = 0.98  # EnvConfig.joint_limit_threshold
 
 
 def episode(env, policy, case, seed):
     """(turned deg per step, margin per step)"""
     obs, info = env.reset(seed=seed, options={"case": case})
     policy.reset()
-    start, turned, margin = info["joint_pos"], [0.0], [THRESHOLD - np.abs(obs[-1][layout.Q_NORM]).max()]
+    threshold = env.unwrapped.config.joint_limit_threshold
+    start, turned, margin = info["joint_pos"], [0.0], [threshold - np.abs(obs[-1][layout.Q_NORM]).max()]
     done = False
     while not done:
         obs, _, terminated, truncated, info = env.step(policy.act(obs))
         done = terminated or truncated
         turned.append(np.degrees(abs(info["joint_pos"] - start)))
-        margin.append(THRESHOLD - np.abs(obs[-1][layout.Q_NORM]).max())
+        margin.append(threshold - np.abs(obs[-1][layout.Q_NORM]).max())
     return np.array(turned), np.array(margin)
 
 

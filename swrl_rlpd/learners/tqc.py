@@ -343,7 +343,7 @@ class TQCAgent:
             if getattr(config, name) < 1:
                 raise ValueError(f"TQC {name} must be >= 1, got {getattr(config, name)} (--{name.replace('_', '-')})")
         if not 0.0 <= config.gamma < 1.0:
-            raise ValueError(f"gamma must be in [0, 1), got {config.gamma} (--sr-gamma, or the preset's)")
+            raise ValueError(f"gamma must be in [0, 1), got {config.gamma} (TQCConfig.gamma; --sr-gamma for the S_R policy)")
         if config.bc_weight < 0:
             raise ValueError(f"bc_weight must be >= 0, got {config.bc_weight}")
         if config.bc_rows not in BC_ROWS:
