@@ -63,6 +63,17 @@ def test_sr_discount_is_its_own_setting(tmp_path):
         _trainer(tmp_path / "bad", sr_gamma=1.0)
 
 
+def test_free_preset_drops_only_the_sr_cloning(tmp_path):
+    free = _trainer(tmp_path / "free", preset="cpu-dagger-nocut-mid-free")
+    mid = _trainer(tmp_path / "mid", preset="cpu-dagger-nocut-mid")
+    assert mid.agents["sr"].config.bc_weight > 0 and free.agents["sr"].config.bc_weight == 0
+    assert free.agents["sk"].config == mid.agents["sk"].config  # the force policy is cloned as before
+    assert free.env.unwrapped.config.max_rot_offset == mid.env.unwrapped.config.max_rot_offset == 0.3
+    # the vanilla baseline keeps the S_K cloning weight for its force coordinate
+    vanilla = _trainer(tmp_path / "vanilla", "vanilla", preset="cpu-dagger-nocut-mid-free")
+    assert vanilla.agents["vanilla"].config.bc_weight == PRESETS["cpu-dagger-nocut-mid"]["policies"]["sk"]["bc_weight"]
+
+
 def test_overrides_are_saved_with_the_run_and_only_for_its_policies(tmp_path):
     t = _trainer(tmp_path, "swrl-sk")
     assert set(t.agents) == {"sk"} and "sr" not in t.policy_overrides

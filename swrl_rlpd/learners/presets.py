@@ -29,6 +29,8 @@
   `cpu-dagger-nocut-mid` the same with the clamp at 0.3 rad.
 - `cpu-dagger-nocut-mid-long`: `cpu-dagger-nocut-mid` with the S_R critic's discount at 0.998
   instead of 0.99, so that it sees the joint limit at the end of an episode.
+- `cpu-dagger-nocut-mid-free`: `cpu-dagger-nocut-mid` without the S_R actor's behaviour cloning
+  (the plain TQC actor for S_R), so that only its critic decides whether to tilt.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -162,6 +164,17 @@ PRESETS["cpu-dagger-nocut-mid-long"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "gamma": 0.998}},
+}
+# The named learner variant that frees the S_R actor of its behaviour cloning (issue: the force
+# policy): `cpu-td3bc`'s S_R cloning toward the demonstrations' a_R = 0 is weighed against a
+# unit-scale Q, while the tilt that pays (+0.3 rad about the bar axis: +16.4 % for the no-cut rule,
+# sr_posture_probe.py) differs from holding the grasp by ~0.2 in Q (the joint-limit -100, 600 steps
+# away): on the offline rows, whose states look like the first steps of every episode, the cloning
+# says "do not start tilting". Here the S_R actor is the plain TQC actor; the 0.3 rad clamp stays.
+PRESETS["cpu-dagger-nocut-mid-free"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "bc_weight": 0.0}},
 }
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
