@@ -385,11 +385,11 @@ class SwRLTrainer:
         self.agents[name].fit_obs_norm(frames)
 
     def update_round(self) -> dict[str, float]:
-        """`updates_per_round` updates of every policy, waited for. The batches are drawn here, in
-        the order the sequential loop draws them; each policy's updates then run in its own thread or
-        process (with `parallel_learners`) or one policy after the other. An update reads only its
-        batch and its own agent (its noise from the agent's generator), so every way gives the same
-        weights. Learner processes get the drawn indices and gather the rows themselves."""
+        """`updates_per_round` updates of every policy, waited for. The batches' indices are drawn
+        here, in the order the sequential loop draws them; each policy's updates then run in its own
+        thread or process (with `parallel_learners`) or one policy after the other, each gathering
+        its rows itself. An update reads only its batch and its own agent (its noise from the
+        agent's generator), so every way gives the same weights."""
         self.submit_round()
         return self.finish_round()
 
@@ -402,15 +402,16 @@ class SwRLTrainer:
                 c = self.agents[n].config
                 if c.obs_norm and self.updates[n] == 0 and not batches[n]:
                     self._fit_obs_norm(n)
-                drawn = self.replays[n].draw(c.batch_size, chunks=c.utd)
-                batches[n].append(drawn if processes else self.replays[n].gather(drawn))
+                batches[n].append(self.replays[n].draw(c.batch_size, chunks=c.utd))
         if processes and not self._learners:  # forked now that the online storage is allocated
             self._learners = {n: LearnerProcess(n, self.agents[n], self.replays[n], self.run.torch_threads)
                               for n in self.names}
 
         def learn(name: str) -> dict[str, float]:
-            for batch in batches[name]:
-                metrics = self.agents[name].update(batch)
+            # the rows are gathered here, in the policy's own thread: the storage is not written
+            # while a round is in flight (`add` holds the new transitions)
+            for drawn in batches[name]:
+                metrics = self.agents[name].update(self.replays[name].gather(drawn))
             return metrics
 
         if isinstance(self._learners, dict):  # learner processes
