@@ -171,6 +171,9 @@ PRESETS["cpu-dagger-nocut-mid-long"] = {
 # sr_posture_probe.py) differs from holding the grasp by ~0.2 in Q (the joint-limit -100, 600 steps
 # away): on the offline rows, whose states look like the first steps of every episode, the cloning
 # says "do not start tilting". Here the S_R actor is the plain TQC actor; the 0.3 rad clamp stays.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/free_seed*): worse, handwheel
+# +4.9 % and +4.0 % (seeds 0, 1; `-mid` +14.6, +13.0), its S_R policy tilting in 87-89 % of the
+# steps and both ways; kept as a measured setting, not a recommendation.
 PRESETS["cpu-dagger-nocut-mid-free"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
