@@ -31,6 +31,8 @@
   instead of 0.99, so that it sees the joint limit at the end of an episode.
 - `cpu-dagger-nocut-mid-free`: `cpu-dagger-nocut-mid` without the S_R actor's behaviour cloning
   (the plain TQC actor for S_R), so that only its critic decides whether to tilt.
+- `cpu-dagger-nocut-mid-pink`: `cpu-dagger-nocut-mid` with pink acting noise for the S_R policy
+  (`noise_beta` 1), so that its exploration holds a tilt long enough to see what it pays.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -179,9 +181,21 @@ PRESETS["cpu-dagger-nocut-mid-free"] = {
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "bc_weight": 0.0}},
 }
+# The named learner variant that explores the S_R postures (issue: the force policy): the S_R action
+# is an acceleration of the offsets, so TQC's white acting noise averages out within a few steps and
+# the tilts that pay (sr_posture_probe.py: +0.3 rad about the bar axis, +16.4 % for the no-cut rule)
+# are rarely visited; pink noise (Eberhard et al. 2023, learners/colored_noise.py) holds a direction
+# for a large part of an episode. Only the S_R acting noise changes (the vanilla baseline's actor
+# gets it too); the cloning and the 0.3 rad clamp stay.
+PRESETS["cpu-dagger-nocut-mid-pink"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "noise_beta": 1.0}},
+}
+
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta")
 
 
 def policy_overrides(run) -> dict[str, dict]:

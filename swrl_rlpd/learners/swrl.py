@@ -147,6 +147,10 @@ class SwRLConfig:
     sr_gamma: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "discount of the S_R policy's critic (default from the preset, else 0.99)"}
     )
+    sr_noise_beta: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "temporal colour of the S_R policy's acting noise, power ~ 1/f^beta "
+                                         "(0 white, TQC's; 1 pink; default from the preset, else 0)"}
+    )
     sk_bc_rows: Optional[str] = dataclasses.field(
         default=None,
         metadata={"help": "rows of the S_K behaviour cloning: 'offline' (the demonstrations) or 'all' (every row, "
@@ -557,11 +561,16 @@ class SwRLTrainer:
         elif learners is not None:
             learners.shutdown(wait=True)
 
+    def _reset(self):
+        for agent in self.agents.values():
+            agent.start_episode(self.env.unwrapped.max_steps)
+        return self.env.reset(seed=self.run.seed + self.episode)
+
     def _loop(self, log, log_file, bar, wall) -> None:
         """Env steps until `run.steps`: act, step, store, update every `update_every` steps, log
         each finished episode, checkpoint every `checkpoint_every` steps."""
         run = self.run
-        obs, info = self.env.reset(seed=run.seed + self.episode)
+        obs, info = self._reset()
         start_pos, ret_sk, ret_sr, length, losses = float(info["joint_pos"]), 0.0, 0.0, 0, {}
         while self.step < run.steps:
             t = time.perf_counter()
@@ -605,7 +614,7 @@ class SwRLTrainer:
                 log.writerow(row)
                 log_file.flush()
                 bar.set_postfix(R_sk=f"{ret_sk:.0f}", R_sr=f"{ret_sr:.0f}", moved=f"{pos - start_pos:.2f}")
-                obs, info = self.env.reset(seed=run.seed + self.episode)
+                obs, info = self._reset()
                 start_pos, ret_sk, ret_sr, length = float(info["joint_pos"]), 0.0, 0.0, 0
             else:
                 obs = next_obs

@@ -44,6 +44,7 @@ from tensordict import TensorDict
 from torch import nn
 
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.learners.colored_noise import NoiseStream
 from swrl_rlpd.learners.networks import (
     CategoricalActor,
     QuantileCritic,
@@ -97,6 +98,11 @@ class TQCConfig:
         metadata={"help": "with bc_weight: divide the actor's RL loss by mean |Q| (TD3+BC), so bc_weight is "
                   "relative to a unit-scale Q"},
     )
+    noise_beta: float = dataclasses.field(
+        default=0.0,
+        metadata={"help": "continuous actor: temporal colour of the acting noise, power ~ 1/f^beta over an episode "
+                  "(0: white, TQC's own sampling; 1: pink, learners/colored_noise.py); the updates are unchanged"},
+    )
     obs_norm: bool = dataclasses.field(
         default=False, metadata={"help": "standardise the inputs with per-feature statistics (fit_obs_norm)"}
     )
@@ -107,6 +113,7 @@ class TQCConfig:
 
 
 BC_ROWS = ("offline", "all")
+DEFAULT_NOISE_STEPS = 1_000  # coloured-noise sequence length where no trainer called start_episode
 
 
 def quantile_huber_loss(
@@ -346,6 +353,8 @@ class TQCAgent:
             raise ValueError(f"gamma must be in [0, 1), got {config.gamma} (TQCConfig.gamma; --sr-gamma for the S_R policy)")
         if config.bc_weight < 0:
             raise ValueError(f"bc_weight must be >= 0, got {config.bc_weight}")
+        if config.noise_beta < 0:
+            raise ValueError(f"noise_beta must be >= 0 (0 white, 1 pink), got {config.noise_beta} (--sr-noise-beta)")
         if config.bc_rows not in BC_ROWS:
             raise ValueError(f"bc_rows must be one of {', '.join(BC_ROWS)}, got {config.bc_rows!r}")
         if config.drop_per_critic >= config.n_quantiles:
@@ -392,6 +401,7 @@ class TQCAgent:
             "alpha": torch.optim.Adam([self.loss.log_alpha], **adam),
         }
         self._acting_actor: nn.Module | None = None  # act_with_snapshot
+        self._noise: NoiseStream | None = None  # coloured acting noise (noise_beta > 0), per episode
 
     def fit_obs_norm(self, frames: torch.Tensor) -> None:
         """Fit the input statistics of every network (actor, critic, target) on `frames`
@@ -410,6 +420,12 @@ class TQCAgent:
     def sync_snapshot(self) -> None:
         self._acting_actor.load_state_dict(self.loss.actor.state_dict())  # in place: no new tensors
 
+    def start_episode(self, max_steps: int) -> None:
+        """A new episode of at most `max_steps` steps: coloured acting noise starts a new sequence
+        of that length (white noise needs nothing)."""
+        if self.config.noise_beta > 0 and not self.discrete:
+            self._noise = NoiseStream(self.config.noise_beta, len(self.low), max_steps)
+
     @torch.no_grad()
     def act(self, obs, deterministic: bool = False):
         x = torch.as_tensor(np.asarray(obs), dtype=torch.float32, device=self.device).unsqueeze(0)
@@ -419,7 +435,15 @@ class TQCAgent:
             if deterministic:
                 return int(logits.argmax())
             return int(torch.multinomial(torch.softmax(logits, -1), 1))
-        a = actor.deterministic(x) if deterministic else actor.sample(x)[0]
+        if deterministic:
+            a = actor.deterministic(x)
+        elif self.config.noise_beta > 0:
+            if self._noise is None:
+                self.start_episode(DEFAULT_NOISE_STEPS)
+            mean, log_std = actor(x)
+            a = torch.tanh(mean + log_std.exp() * self._noise.next().to(mean.device))
+        else:
+            a = actor.sample(x)[0]
         a = a[0].cpu()
         env_action = self.low + (a + 1.0) * 0.5 * (self.high - self.low)
         return env_action.numpy().reshape(self.action_space.shape)

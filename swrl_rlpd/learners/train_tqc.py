@@ -39,7 +39,7 @@ from swrl_rlpd.learners.offpolicy import (
     saving_on_exit,
     transition,
 )
-from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
+from swrl_rlpd.learners.tqc import DEFAULT_NOISE_STEPS, TQCAgent, TQCConfig
 
 LOG_FIELDS = ("step", "episode", "episode_return", "episode_length", "loss_critic", "loss_actor", "entropy", "alpha", "time_s")
 # fields a resumed run may change; everything else must match the checkpoint
@@ -139,6 +139,8 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
 
     log_file, log = open_log(out / "log.csv", LOG_FIELDS, run.resume)
     t0 = time.monotonic()
+    episode_steps = (env.spec.max_episode_steps if env.spec else None) or DEFAULT_NOISE_STEPS
+    agent.start_episode(episode_steps)
     obs, _ = env.reset(seed=run.seed + episode)
     ep_return, ep_length, metrics = 0.0, 0, {}
     bar = tqdm(total=run.steps, initial=step, disable=run.quiet, desc=f"tqc {run.env}", unit="step")
@@ -172,6 +174,7 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
                     log.writerow(row)
                     log_file.flush()
                     bar.set_postfix(ret=f"{ep_return:.1f}")
+                    agent.start_episode(episode_steps)
                     obs, _ = env.reset(seed=run.seed + episode)
                     ep_return, ep_length = 0.0, 0
                 else:
