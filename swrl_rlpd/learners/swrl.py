@@ -562,8 +562,7 @@ class SwRLTrainer:
             learners.shutdown(wait=True)
 
     def _reset(self):
-        for agent in self.agents.values():
-            agent.start_episode(self.env.unwrapped.max_steps)
+        self.policy.reset()
         return self.env.reset(seed=self.run.seed + self.episode)
 
     def _loop(self, log, log_file, bar, wall) -> None:

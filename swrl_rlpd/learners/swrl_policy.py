@@ -94,9 +94,13 @@ class SwRLPolicy:
         self.n_force = int(env.action_space["force"].n)
         self.n_redundant = int(env.action_space["redundant"].shape[0])
         self.manual = ManualPolicy(env) if "sk" not in agents and "vanilla" not in agents else None
+        self.max_steps = int(env.unwrapped.max_steps)
 
     def reset(self) -> None:
-        """The policies see the whole 10-frame window every step: no state to clear."""
+        """A new episode: the policies see the whole 10-frame window every step, so only coloured
+        acting noise (`TQCConfig.noise_beta`) starts over."""
+        for agent in self.agents.values():
+            agent.start_episode(self.max_steps)
 
     def act(self, obs: np.ndarray) -> dict:
         if "vanilla" in self.agents:
