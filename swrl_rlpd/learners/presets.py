@@ -186,7 +186,9 @@ PRESETS["cpu-dagger-nocut-mid-free"] = {
 # the tilts that pay (sr_posture_probe.py: +0.3 rad about the bar axis, +16.4 % for the no-cut rule)
 # are rarely visited; pink noise (Eberhard et al. 2023, learners/colored_noise.py) holds a direction
 # for a large part of an episode. Only the S_R acting noise changes (the vanilla baseline's actor
-# gets it too); the cloning and the 0.3 rad clamp stay.
+# gets it too); the cloning and the 0.3 rad clamp stay. Measured (100k env steps,
+# results/handwheel_cpu_dagger_nocut_wide_100k/pink_seed*): level, handwheel +12.6 % and +12.9 %
+# (seeds 0, 1; `-mid` +14.6, +13.0), level with its S_K half at both; kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-pink"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
