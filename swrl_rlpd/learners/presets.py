@@ -182,9 +182,9 @@ PRESETS["cpu-dagger-nocut-mid-free"] = {
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "bc_weight": 0.0}},
 }
 # The named learner variant that explores the S_R postures (issue: the force policy): the S_R action
-# is an acceleration of the offsets, so TQC's white acting noise averages out within a few steps and
-# the tilts that pay (sr_posture_probe.py: +0.3 rad about the bar axis, +16.4 % for the no-cut rule)
-# are rarely visited; pink noise (Eberhard et al. 2023, learners/colored_noise.py) holds a direction
+# is an acceleration of the offsets, so TQC's white acting noise partly averages out and the tilts
+# that pay (sr_posture_probe.py: +0.3 rad about the bar axis, +16.4 % for the no-cut rule) may be
+# visited too seldom for the critic to value them; pink noise (Eberhard et al. 2023, learners/colored_noise.py) holds a direction
 # for a large part of an episode. Only the S_R acting noise changes (the vanilla baseline's actor
 # gets it too); the cloning and the 0.3 rad clamp stay. Measured (100k env steps,
 # results/handwheel_cpu_dagger_nocut_wide_100k/pink_seed*): level, handwheel +12.6 % and +12.9 %
