@@ -69,6 +69,13 @@ class BackendConfig:
 # A worker process builds its setup once and reuses it for every item (local: in the pool
 # initializer; Ray: on the first task of a setup in that process).
 _state: dict[str, Any] = {}
+_in_ray_task = False  # set in a Ray worker by its first task
+
+
+def in_worker() -> bool:
+    """Whether this process is one of an executor's workers: a local pool's (daemonic, so it may
+    not have children of its own) or a Ray worker (whose gRPC threads make a fork unsafe)."""
+    return mp.current_process().daemon or _in_ray_task
 
 
 def _die_with(parent_pid: int) -> None:
@@ -100,6 +107,8 @@ def _run_local(task: Callable, item):
 
 def _run_ray(bundle: tuple, item):
     """One Ray task; `bundle` = (setup, setup_args, task), put in the object store once per map."""
+    global _in_ray_task
+    _in_ray_task = True
     setup, setup_args, task = bundle
     key = (setup, setup_args)
     if _state.get("key") != key:  # a new setup (e.g. the next method evaluated): the old one goes

@@ -25,7 +25,7 @@ from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.datasets.validate import validate_dataset
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_cases
-from swrl_rlpd.executor import BackendConfig
+from swrl_rlpd.executor import BackendConfig, in_worker, open_executor
 from swrl_rlpd.pipelines.compare import CompareConfig, run_compare, training_tasks
 from swrl_rlpd.policies.manual import ManualPolicy
 
@@ -111,6 +111,16 @@ def test_eval_on_ray_gives_the_local_per_case_metrics():
     ray_metrics, ray_traces = evaluate_cases(spec, cases, workers=1, seed=5, backend=RAY)
     assert ray_metrics == local_metrics and ray_traces == local_traces
     assert len({m["articulated"] for m in ray_metrics}) == 3  # three different episodes, not one thrice
+
+
+def _in_worker(state, item) -> tuple[int, bool]:
+    return item, in_worker()
+
+
+def test_a_ray_task_knows_it_runs_in_a_worker_so_a_trainer_there_does_not_fork():
+    with open_executor(RAY) as ray_executor:
+        assert list(ray_executor.map(_in_worker, [1, 2])) == [(1, True), (2, True)]
+    assert not in_worker()  # the driver
 
 
 class KillOnceMidEpisode(ManualPolicy):

@@ -12,6 +12,8 @@ import pytest
 import torch
 from tiny_agent import TINY
 
+from swrl_rlpd import executor
+from swrl_rlpd.executor import BackendConfig, in_worker, open_executor
 from swrl_rlpd.learners.learner_process import LearnerDied
 from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
@@ -24,6 +26,24 @@ def _trainer(out: Path, parallel: bool, steps: int = 60, backend: str = "process
                         quiet=True, seed=7, checkpoint_every=10_000, parallel_learners=parallel,
                         learner_backend=backend, **run)
     return SwRLTrainer("swrl", config, agent_config_for("cpu", **TINY))
+
+
+def _in_worker(state, item) -> bool:
+    return in_worker()
+
+
+def test_the_default_learners_are_a_process_each_on_cpu_and_threads_inside_an_executors_worker(tmp_path, monkeypatch):
+    default = SwRLConfig.learner_backend
+    assert default == "process"
+    assert _trainer(tmp_path / "default", True, steps=24, backend=default).train()["learners"] == "process"
+    assert _trainer(tmp_path / "seq", False, steps=24, backend=default).train()["learners"] == "sequential"
+    # a local pool's workers are daemonic (no children of their own); a Ray worker may not fork either
+    assert not in_worker()
+    with open_executor(BackendConfig(), workers=2) as pool:
+        assert list(pool.map(_in_worker, [0, 1])) == [True, True]
+    monkeypatch.setattr(executor, "_in_ray_task", True)
+    assert in_worker()
+    assert _trainer(tmp_path / "in_ray", True, steps=24, backend=default).train()["learners"] == "thread"
 
 
 @pytest.mark.parametrize("backend", ["process", "thread"])

@@ -1,15 +1,19 @@
 """`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
 handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured side by side
-in one run: the two policies' updates in a thread each (the default), in a learner process each,
-both again with `act_while_learning`, and one after the other.
+in one run: the two policies' updates in a learner process each (the default on CPU), in a thread
+each, and one after the other, in 3 passes of 1,500 env steps (1 of 600 with --quick), the order
+rotated from pass to pass; then both parallel designs once with `act_while_learning`.
 
-Keys (of the thread run unless prefixed): `train_env_steps_per_s` (env steps per wall second of
-the training loop, updates included), `sequential_env_steps_per_s` (the mean of a sequential run
-first and another last, since the machine's pace drifts; `sequential_drift` is the last over the
-first), `process_env_steps_per_s`, `overlap_thread_env_steps_per_s` and
-`overlap_process_env_steps_per_s` (`act_while_learning`: the env steps of the next round run while
-the learners update), `parallel_speedup` (threads over sequential), `process_speedup` (learner
-processes over sequential), `overlap_thread_speedup`, `overlap_process_speedup`,
+The machine's pace drifts by 5-15 % within minutes, more than the designs differ, so every figure
+is a median over the passes and every speedup pairs a parallel run with the sequential run of its
+own pass. Keys (of the default design, learner processes, unless prefixed):
+`train_env_steps_per_s` (env steps per wall second of the training loop, updates included),
+`sequential_env_steps_per_s`, `process_env_steps_per_s`, `thread_env_steps_per_s`,
+`sequential_spread` (the fastest sequential pass over the slowest), `parallel_speedup` (the
+default design over sequential), `process_speedup`, `thread_speedup` (and each pass's in
+`*_speedup_passes`), `overlap_thread_env_steps_per_s` / `overlap_process_env_steps_per_s` and
+their `overlap_*_speedup` against the median sequential rate (`act_while_learning`: the env steps
+of the next round run while the learners update),
 `sim_fraction` (share of the loop's time in `env.step`), `learn_fraction` (gradient
 updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair` (one gradient
 update of each policy, batch sampling included; wall time, so parallel updates count once),
@@ -34,22 +38,34 @@ by side.
 from __future__ import annotations
 
 import multiprocessing as mp
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
 import torch
 
+from swrl_rlpd.learners.presets import agent_config_for
+from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
-def _measure(steps: int, parallel: bool, backend: str = "thread", **run) -> tuple[dict, object]:
-    from swrl_rlpd.learners.presets import agent_config_for
-    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
+# the three ways the loop can run the two policies' updates, measured in every pass
+DESIGNS = {
+    "sequential": dict(parallel=False),
+    "process": dict(parallel=True, learner_backend="process"),
+    "thread": dict(parallel=True, learner_backend="thread"),
+}
+
+
+def _measure(steps: int, parallel: bool, **run) -> tuple[dict, object]:
     with tempfile.TemporaryDirectory() as tmp:
         config = SwRLConfig(
-            steps=steps, out=str(Path(tmp) / "run"),  # the valve default: the shipped Manual data, 1:1
+            # the valve default: the shipped Manual data, 1:1; the online buffer just holds the run: the
+            # 200k default would cost learner processes a 1.3 s one-off copy into shared memory, 1.4 ms
+            # a round over this short run and next to nothing over 1e5 steps
+            steps=steps, out=str(Path(tmp) / "run"), buffer_size=steps,
             learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True, parallel_learners=parallel,
-            learner_backend=backend, **run,
+            **run,
         )
         trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))
         return trainer.train(), trainer
@@ -89,17 +105,26 @@ def _concurrent_ms_per_update(trainer, n: int) -> dict[str, float]:
 
 
 def run(quick: bool = False) -> dict:
-    steps = 1_000 if quick else 3_000
-    sequential, sequential_trainer = _measure(steps, parallel=False)
+    steps, passes = (600, 1) if quick else (1_500, 3)
+    default = SwRLConfig.learner_backend
+    rates: dict[str, list[float]] = {d: [] for d in DESIGNS}
+    first: dict[str, tuple[dict, object]] = {}
+    for p in range(passes):
+        order = list(DESIGNS)[p % len(DESIGNS):] + list(DESIGNS)[:p % len(DESIGNS)]  # no design always first
+        for design in order:
+            summary, trainer = _measure(steps, **DESIGNS[design])
+            rates[design].append(summary["env_steps_per_s"])
+            first.setdefault(design, (summary, trainer))
+    sequential, sequential_trainer = first["sequential"]
+    summary, trainer = first[default]
     n_timed = 20 if quick else 60
     policy_ms = {n: _ms_per_update(sequential_trainer, n, n_timed) for n in sequential_trainer.names}
     concurrent_ms = _concurrent_ms_per_update(sequential_trainer, n_timed)
-    summary, trainer = _measure(steps, parallel=True)
-    processes, _ = _measure(steps, parallel=True, backend="process")
-    overlapped = {backend: _measure(steps, parallel=True, backend=backend, act_while_learning=True)[0]
+    overlapped = {backend: _measure(steps, parallel=True, learner_backend=backend, act_while_learning=True)[0]
                   for backend in ("thread", "process")}
-    sequential_again, _ = _measure(steps, parallel=False)  # the machine's pace drifts: the baseline brackets the rest
-    sequential_rate = (sequential["env_steps_per_s"] + sequential_again["env_steps_per_s"]) / 2
+    sequential_rate = statistics.median(rates["sequential"])
+    # each pass's parallel rate over the same pass's sequential one: the machine's pace drifts between passes
+    speedup = {d: statistics.median(r / s for r, s in zip(rates[d], rates["sequential"])) for d in ("process", "thread")}
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
     rounds = {key: max(t.updates[t.names[0]] // t.updates_per_round, 1)
               for key, t in (("sequential", sequential_trainer), ("parallel", trainer))}
@@ -110,22 +135,25 @@ def run(quick: bool = False) -> dict:
     return {
         "preset": trainer.run.preset,
         "env_steps": summary["env_steps"],
+        "passes": passes,
         "update_every": trainer.update_every,
         "updates_per_round": trainer.updates_per_round,
-        "train_env_steps_per_s": summary["env_steps_per_s"],
+        "learner_backend": default,
+        "train_env_steps_per_s": statistics.median(rates[default]),
         "sequential_env_steps_per_s": sequential_rate,
-        "sequential_drift": sequential_again["env_steps_per_s"] / sequential["env_steps_per_s"],
-        "process_env_steps_per_s": processes["env_steps_per_s"],
+        "sequential_spread": max(rates["sequential"]) / min(rates["sequential"]),
+        **{f"{d}_env_steps_per_s": statistics.median(rates[d]) for d in ("process", "thread")},
         **{f"overlap_{b}_env_steps_per_s": o["env_steps_per_s"] for b, o in overlapped.items()},
-        "parallel_speedup": summary["env_steps_per_s"] / sequential_rate,
-        "process_speedup": processes["env_steps_per_s"] / sequential_rate,
+        "parallel_speedup": speedup[default],
+        **{f"{d}_speedup": speedup[d] for d in ("process", "thread")},
+        **{f"{d}_speedup_passes": [r / s for r, s in zip(rates[d], rates["sequential"])] for d in ("process", "thread")},
         **{f"overlap_{b}_speedup": o["env_steps_per_s"] / sequential_rate for b, o in overlapped.items()},
         "sim_fraction": summary["sim_fraction"],
         "learn_fraction": summary["learn_s"] / busy,
         "act_fraction": summary["act_s"] / busy,
         "ms_per_update_pair": 1000 * summary["learn_s"] / max(trainer.updates["sk"], 1),
         "sequential_ms_per_update_pair": 1000 * sequential["learn_s"] / max(sequential["updates"]["sk"], 1),
-        "hours_per_100k_steps": 100_000 / summary["env_steps_per_s"] / 3600,
+        "hours_per_100k_steps": 100_000 / statistics.median(rates[default]) / 3600,
         **{f"{n}_ms_per_update": ms for n, ms in policy_ms.items()},
         "parallel_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + slower_ms),
         "contention": 1000 * summary["learn_s"] / rounds["parallel"] / slower_ms,

@@ -39,6 +39,16 @@ class LearnerDied(RuntimeError):
     pass
 
 
+def _indices_to_wire(rounds: list) -> list:
+    """The drawn index tensors as numpy arrays: pickling a tensor goes through torch.save (0.3 ms to
+    dump and 0.7 ms to load a round's four), an array's buffer is copied as it is."""
+    return [[tuple(None if i is None else i.numpy() for i in chunk) for chunk in drawn] for drawn in rounds]
+
+
+def _indices_from_wire(rounds: list) -> list:
+    return [[tuple(None if i is None else torch.from_numpy(i) for i in chunk) for chunk in drawn] for drawn in rounds]
+
+
 def _serve(conn, agent: TQCAgent, replay: MixedReplay, threads: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -50,7 +60,7 @@ def _serve(conn, agent: TQCAgent, replay: MixedReplay, threads: int) -> None:
             return  # the trainer is gone
         try:
             if command == "update":
-                for drawn in payload:
+                for drawn in _indices_from_wire(payload):
                     metrics = agent.update(replay.gather(drawn))
                 reply = ("ok", metrics)
             elif command == "state":
@@ -105,7 +115,7 @@ class LearnerProcess:
                 "stopped without a checkpoint, so the last one is intact: continue with --resume")
 
     def submit(self, drawn: list) -> None:
-        self._send("update", drawn)
+        self._send("update", _indices_to_wire(drawn))
 
     def result(self) -> dict[str, float]:
         return self._receive()

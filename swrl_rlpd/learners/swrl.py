@@ -7,9 +7,10 @@ off-policy loop shares in offpolicy.py:
   (continuous TQC over the S_R accelerations, reward R_SR). Each has its own actor, critics,
   online buffer and offline buffer; they read the same observation and one env step feeds both;
   every `update_every` steps each gets `updates_per_round` updates, the two policies in parallel
-  (`parallel_learners`, default): in a thread each (`learner_backend="thread"`, the default: it
-  measures faster here, README benchmarks) or a learner process each (learner_process.py); either
-  way the same weights as one after the other. With `act_while_learning` the env steps on through
+  (`parallel_learners`, default): in a learner process each (`learner_backend="process"`, the
+  default on CPU, learner_process.py: no shared GIL) or a thread each (on a GPU, inside an
+  executor's worker, or `--learner-backend thread`); either way the same weights as one after the
+  other. With `act_while_learning` the env steps on through
   the next `update_every` steps while a round runs, acting with copies of the actors from before
   it (one round stale): other weights than the default loop's, the same with every backend.
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
@@ -42,7 +43,6 @@ import argparse
 import dataclasses
 import json
 import math
-import multiprocessing as mp
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -64,6 +64,7 @@ from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.rewards import relabel_alive
+from swrl_rlpd.executor import in_worker
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import (
     CONFIG,
@@ -191,9 +192,9 @@ class SwRLConfig:
                   "one after the other (--no-parallel-learners)"},
     )
     learner_backend: str = dataclasses.field(
-        default="thread",
-        metadata={"help": "parallel learners in 'process'es (one per policy; threads instead on a GPU or inside a "
-                  "multiprocessing pool's worker) or 'thread's (the GIL serialises their Python halves)"},
+        default="process",
+        metadata={"help": "parallel learners in 'process'es (one per policy; threads instead on a GPU or inside an "
+                  "executor's worker: a local pool's or Ray's) or 'thread's (the GIL serialises their Python halves)"},
     )
     act_while_learning: bool = dataclasses.field(
         default=False,
@@ -264,6 +265,7 @@ class SwRLTrainer:
             self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
         self._learners = None  # parallel_learners: a thread pool made in train(), or a LearnerProcess per policy
+        self.learners_used: str | None = None  # train() decides: "sequential", "process" or "thread"
         self._round = None  # the update round in flight (act_while_learning) and its learners' handles
         self._held: list[TensorDict] = []  # transitions stepped meanwhile: stored when the round ends
         self._round_done: dict[str, dict] = {}  # its policies that have finished
@@ -511,15 +513,13 @@ class SwRLTrainer:
         t0 = time.monotonic()
         wall = lambda: prior_wall + time.monotonic() - t0  # noqa: E731
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
-        # a single policy (vanilla, swrl-sr, swrl-sk) gains from a learner of its own only beside the env steps
-        if run.parallel_learners and (len(self.names) > 1 or run.act_while_learning):
+        self.learners_used = self._choose_learners()
+        if self.learners_used == "process":
+            self._learners = {}  # a LearnerProcess per policy, forked at the first update round
+        elif self.learners_used == "thread":
             threads = run.torch_threads
-            # a daemonic process (a multiprocessing pool's worker) may not fork children: threads there
-            if run.learner_backend == "process" and self.device.type == "cpu" and not mp.current_process().daemon:
-                self._learners = {}  # a LearnerProcess per policy, forked at the first update round
-            else:
-                self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
-                                                    initializer=lambda: torch.set_num_threads(threads))
+            self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
+                                                initializer=lambda: torch.set_num_threads(threads))
 
         def save_at_exit() -> None:
             if self.step % run.checkpoint_every:  # not just written by the loop
@@ -542,6 +542,18 @@ class SwRLTrainer:
         summary = self.summary(wall())
         (out / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         return summary
+
+    def _choose_learners(self) -> str:
+        """Where the policies' updates run: "sequential" (one after the other, in the loop),
+        "process" (a learner process each) or "thread" (a thread each: on a GPU, or inside an
+        executor's worker, which may not fork)."""
+        run = self.run
+        # a single policy (vanilla, swrl-sr, swrl-sk) gains from a learner of its own only beside the env steps
+        if not run.parallel_learners or (len(self.names) == 1 and not run.act_while_learning):
+            return "sequential"
+        if run.learner_backend == "process" and self.device.type == "cpu" and not in_worker():
+            return "process"
+        return "thread"
 
     def _stop_learners(self) -> None:
         """An update in flight finishes before the save; learner processes hand their state over
@@ -578,6 +590,7 @@ class SwRLTrainer:
             next_obs, _, terminated, truncated, info = self.env.step({"force": action["force"], "redundant": action["redundant"]})
             t_sim = time.perf_counter()
             self.add(self.transition(obs, action, next_obs, info, terminated, truncated))
+            t_stored = time.perf_counter()
             self.step += 1
             ret_sk += float(info["reward_sk"])
             ret_sr += float(info["reward_sr"])
@@ -600,7 +613,7 @@ class SwRLTrainer:
             t_learn = time.perf_counter()
             self.timing["act_s"] += t_act - t
             self.timing["sim_s"] += t_sim - t_act
-            self.timing["learn_s"] += t_learn - t_sim
+            self.timing["learn_s"] += t_learn - t_stored
             if terminated or truncated:
                 self.episode += 1
                 pos = float(info["joint_pos"])
@@ -639,6 +652,7 @@ class SwRLTrainer:
             "act_s": t["act_s"],
             "sim_fraction": t["sim_s"] / busy if busy > 0 else float("nan"),
             "device": str(self.device),
+            "learners": self.learners_used,
         }
 
 
