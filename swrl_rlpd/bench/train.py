@@ -19,20 +19,23 @@ updates), `act_fraction` (the two actors choosing actions), `ms_per_update_pair`
 update of each policy, batch sampling included; wall time, so parallel updates count once),
 `hours_per_100k_steps`. Learning starts after 256 steps, so most of the run updates.
 
-Why the speedup stops where it does: after the sequential run each policy's update alone is timed
-on its own replay (`sk_ms_per_update`, `sr_ms_per_update`; one thread, nothing beside it), and `parallel_bound` is
-what running the two learners side by side can give when the env loop waits for the slower one,
-with no contention between them: (rest + K + R) / (rest + max(K, R)) per round, K and R the two
-policies' updates of a round, `rest` the round's acting, simulation and bookkeeping.
-`contention` is the parallel run's learning time per round over max(K, R): 1 when the two learners
-do not slow each other down (memory bandwidth, the GIL in threads).
+Why the speedup stops where it does: after each pass's sequential run each policy's update alone is
+timed on its own replay (`sk_ms_per_update`, `sr_ms_per_update`, from the first pass; one thread,
+nothing beside it), and `parallel_bound` is what running the two learners side by side can give
+when the env loop waits for the slower one, with no contention between them: (rest + K + R) /
+(rest + max(K, R)) per round, K and R the two policies' updates of a round, `rest` the round's
+acting, simulation and bookkeeping. `contention` is the first parallel run's learning time per
+round over max(K, R): 1 when the two learners do not slow each other down (memory bandwidth, the
+GIL in threads).
 
 What the machine itself allows: the same two update loops again, each in a forked process of its
 own, started together (`concurrent_sk_ms_per_update`, `concurrent_sr_ms_per_update`): no GIL, no
 pipe, no env loop, nothing shared but the hardware. `machine_contention` is the slower of them
 over max(K, R) and `machine_bound` is `parallel_bound` with those concurrent times: the speedup no
 two-learner design can pass on this machine, since any of them runs at least these two loops side
-by side.
+by side. Both bounds are medians over the passes, each pass measuring its own
+(`machine_bound_passes`), since the two virtual cores do not always give twice one core's work;
+`of_machine_bound_passes` is the default design's speedup over its pass's `machine_bound`.
 """
 
 from __future__ import annotations
@@ -104,10 +107,30 @@ def _concurrent_ms_per_update(trainer, n: int) -> dict[str, float]:
     return timed
 
 
+def _bounds(sequential: dict, trainer, n_timed: int) -> dict:
+    """What the two learners side by side could give after this sequential run: each policy's update
+    timed alone and the two update loops run together in forked processes (see the docstring)."""
+    policy_ms = {n: _ms_per_update(trainer, n, n_timed) for n in trainer.names}
+    concurrent_ms = _concurrent_ms_per_update(trainer, n_timed)
+    rounds = max(trainer.updates[trainer.names[0]] // trainer.updates_per_round, 1)
+    round_ms = {n: ms * trainer.updates_per_round for n, ms in policy_ms.items()}
+    rest_ms = 1000 * (sequential["wall_s"] - sequential["learn_s"]) / rounds
+    slower_ms = max(round_ms.values())
+    concurrent_slower_ms = max(concurrent_ms.values()) * trainer.updates_per_round
+    return {
+        "policy_ms": policy_ms, "concurrent_ms": concurrent_ms, "slower_ms": slower_ms,
+        "parallel_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + slower_ms),
+        "machine_contention": concurrent_slower_ms / slower_ms,
+        "machine_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + concurrent_slower_ms),
+    }
+
+
 def run(quick: bool = False) -> dict:
     steps, passes = (600, 1) if quick else (1_500, 3)
+    n_timed = 20 if quick else 60
     default = SwRLConfig.learner_backend
     rates: dict[str, list[float]] = {d: [] for d in DESIGNS}
+    bounds: list[dict] = []
     first: dict[str, tuple[dict, object]] = {}
     for p in range(passes):
         order = list(DESIGNS)[p % len(DESIGNS):] + list(DESIGNS)[:p % len(DESIGNS)]  # no design always first
@@ -115,23 +138,18 @@ def run(quick: bool = False) -> dict:
             summary, trainer = _measure(steps, **DESIGNS[design])
             rates[design].append(summary["env_steps_per_s"])
             first.setdefault(design, (summary, trainer))
-    sequential, sequential_trainer = first["sequential"]
+            if design == "sequential":  # the machine's allowance drifts too: measured in every pass
+                bounds.append(_bounds(summary, trainer, n_timed))
+    sequential, _ = first["sequential"]
     summary, trainer = first[default]
-    n_timed = 20 if quick else 60
-    policy_ms = {n: _ms_per_update(sequential_trainer, n, n_timed) for n in sequential_trainer.names}
-    concurrent_ms = _concurrent_ms_per_update(sequential_trainer, n_timed)
     overlapped = {backend: _measure(steps, parallel=True, learner_backend=backend, act_while_learning=True)[0]
                   for backend in ("thread", "process")}
     sequential_rate = statistics.median(rates["sequential"])
     # each pass's parallel rate over the same pass's sequential one: the machine's pace drifts between passes
-    speedup = {d: statistics.median(r / s for r, s in zip(rates[d], rates["sequential"])) for d in ("process", "thread")}
+    per_pass = {d: [r / s for r, s in zip(rates[d], rates["sequential"])] for d in ("process", "thread")}
+    speedup = {d: statistics.median(v) for d, v in per_pass.items()}
     busy = summary["sim_s"] + summary["learn_s"] + summary["act_s"]
-    rounds = {key: max(t.updates[t.names[0]] // t.updates_per_round, 1)
-              for key, t in (("sequential", sequential_trainer), ("parallel", trainer))}
-    round_ms = {n: ms * trainer.updates_per_round for n, ms in policy_ms.items()}
-    rest_ms = 1000 * (sequential["wall_s"] - sequential["learn_s"]) / rounds["sequential"]
-    slower_ms = max(round_ms.values())
-    concurrent_slower_ms = max(concurrent_ms.values()) * trainer.updates_per_round
+    parallel_rounds = max(trainer.updates[trainer.names[0]] // trainer.updates_per_round, 1)
     return {
         "preset": trainer.run.preset,
         "env_steps": summary["env_steps"],
@@ -146,7 +164,7 @@ def run(quick: bool = False) -> dict:
         **{f"overlap_{b}_env_steps_per_s": o["env_steps_per_s"] for b, o in overlapped.items()},
         "parallel_speedup": speedup[default],
         **{f"{d}_speedup": speedup[d] for d in ("process", "thread")},
-        **{f"{d}_speedup_passes": [r / s for r, s in zip(rates[d], rates["sequential"])] for d in ("process", "thread")},
+        **{f"{d}_speedup_passes": v for d, v in per_pass.items()},
         **{f"overlap_{b}_speedup": o["env_steps_per_s"] / sequential_rate for b, o in overlapped.items()},
         "sim_fraction": summary["sim_fraction"],
         "learn_fraction": summary["learn_s"] / busy,
@@ -154,10 +172,11 @@ def run(quick: bool = False) -> dict:
         "ms_per_update_pair": 1000 * summary["learn_s"] / max(trainer.updates["sk"], 1),
         "sequential_ms_per_update_pair": 1000 * sequential["learn_s"] / max(sequential["updates"]["sk"], 1),
         "hours_per_100k_steps": 100_000 / statistics.median(rates[default]) / 3600,
-        **{f"{n}_ms_per_update": ms for n, ms in policy_ms.items()},
-        "parallel_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + slower_ms),
-        "contention": 1000 * summary["learn_s"] / rounds["parallel"] / slower_ms,
-        **{f"concurrent_{n}_ms_per_update": ms for n, ms in concurrent_ms.items()},
-        "machine_contention": concurrent_slower_ms / slower_ms,
-        "machine_bound": (rest_ms + sum(round_ms.values())) / (rest_ms + concurrent_slower_ms),
+        **{f"{n}_ms_per_update": ms for n, ms in bounds[0]["policy_ms"].items()},
+        **{f"concurrent_{n}_ms_per_update": ms for n, ms in bounds[0]["concurrent_ms"].items()},
+        "contention": 1000 * summary["learn_s"] / parallel_rounds / bounds[0]["slower_ms"],
+        **{key: statistics.median(b[key] for b in bounds) for key in ("parallel_bound", "machine_contention", "machine_bound")},
+        "machine_bound_passes": [b["machine_bound"] for b in bounds],
+        # how much of what the machine allowed in its pass the default design reached
+        "of_machine_bound_passes": [r / b["machine_bound"] for r, b in zip(per_pass[default], bounds)],
     }
