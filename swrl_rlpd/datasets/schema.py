@@ -72,6 +72,8 @@ TD_OFFLINE = "is_offline"
 # the action the Manual rule takes in the row's observation (S_K: its force index), stored by the
 # trainer when a policy clones toward it on every row (TQCConfig.bc_rows = "all", DAgger-style)
 TD_EXPERT_ACTION = "expert_action"
+# under `next` of an n-step transition: gamma^k, the bootstrap's discount over its k steps (datasets/nstep.py)
+TD_DISCOUNT = "discount"
 
 FRAME_NAMES = (
     [f"q{i}_norm" for i in range(1, 8)]

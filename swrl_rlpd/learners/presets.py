@@ -33,6 +33,8 @@
   (the plain TQC actor for S_R), so that only its critic decides whether to tilt.
 - `cpu-dagger-nocut-mid-pink`: `cpu-dagger-nocut-mid` with pink acting noise for the S_R policy
   (`noise_beta` 1), so that its exploration holds a tilt long enough to see what it pays.
+- `cpu-dagger-nocut-mid-n3`: `cpu-dagger-nocut-mid` with 3-step returns for both policies
+  (`n_step` 3, datasets/nstep.py).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -193,6 +195,16 @@ PRESETS["cpu-dagger-nocut-mid-pink"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "noise_beta": 1.0}},
+}
+# The named learner variant with n-step returns (issue: the force policy, "n-step returns chosen by
+# measurement"): every stored transition, online and offline, sums 3 rewards and bootstraps
+# gamma^3 ahead (datasets/nstep.py), for both policies. At this budget (~6.7e4 updates per policy)
+# a reward travels one step back per round of target updates with 1-step targets; with 3 steps the
+# S_R critic sees a joint-limit ending three times as soon, at the cost of the bias of summing
+# along the exploring policy's own actions (no off-policy correction, as DrQ-v2 and Rainbow).
+PRESETS["cpu-dagger-nocut-mid-n3"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "agent": {**PRESETS["cpu-dagger-nocut-mid"]["agent"], "n_step": 3},
 }
 
 DAGGER_RULES = ("manual", "manual-nocut")

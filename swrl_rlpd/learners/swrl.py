@@ -59,7 +59,8 @@ import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.lerobot_io import read_collection_meta
-from swrl_rlpd.datasets.replay import MixedReplay, load_many, online_buffer
+from swrl_rlpd.datasets.nstep import NStepQueue, n_step_transitions
+from swrl_rlpd.datasets.replay import EPISODE_INDEX, MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.objects import get_object
@@ -280,6 +281,9 @@ class SwRLTrainer:
                        if self.expert_labelled else None)
         self.keys = {n: buffer_keys(n) + ([schema.TD_EXPERT_ACTION] if n in self.expert_labelled else [])
                      for n in self.names}
+        # n-step policies store each transition once its n steps are known (datasets/nstep.py)
+        self.n_step_queues = {n: NStepQueue(a.config.reward_key, a.config.gamma, a.config.n_step)
+                              for n, a in self.agents.items() if a.config.n_step > 1}
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
             "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(self.datasets)),
@@ -296,6 +300,9 @@ class SwRLTrainer:
             offline_n = None
             if ratios[n] > 0:
                 data = offline.select(*self.keys[n])
+                if n in self.n_step_queues:
+                    c = self.agents[n].config
+                    data = n_step_transitions(data, offline[EPISODE_INDEX], c.reward_key, c.gamma, c.n_step)
                 offline_n = TensorDictReplayBuffer(storage=LazyTensorStorage(len(data)))
                 offline_n.extend(data)
                 self._offline_frames[n] = data[schema.TD_OBS]
@@ -378,8 +385,14 @@ class SwRLTrainer:
         if self._round is not None:  # learner processes may be reading the storage: it stays as drawn
             self._held.append(td)
             return
+        episode_over = bool(td["next", schema.TD_DONE])
         for n in self.names:
-            self.buffers[n].add(td.select(*self.keys[n]))
+            row = td.select(*self.keys[n])
+            if n in self.n_step_queues:
+                for complete in self.n_step_queues[n].push(row, episode_over):
+                    self.buffers[n].add(complete)
+            else:
+                self.buffers[n].add(row)
 
     def _fit_obs_norm(self, name: str) -> None:
         """obs_norm: fit a policy's input statistics once, before its first update, on its offline
@@ -595,7 +608,8 @@ class SwRLTrainer:
             ret_sk += float(info["reward_sk"])
             ret_sr += float(info["reward_sr"])
             length += 1
-            if len(self.buffers[self.names[0]]) >= run.learning_starts and self.step % self.update_every == 0:
+            stored = min(len(b) for b in self.buffers.values())  # n-step buffers fill n - 1 steps late
+            if stored >= max(run.learning_starts, 1) and self.step % self.update_every == 0:
                 if run.act_while_learning:  # the next update_every steps run during this round
                     losses = self.finish_round() or losses
                     for agent in self.agents.values():
@@ -661,7 +675,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_dataclass_args(parser, SwRLConfig)
     group = parser.add_argument_group("TQC overrides (default: the preset's values)")
     for field in ("features", "lstm_hidden", "actor_hidden", "critic_hidden", "n_critics", "n_quantiles",
-                  "drop_per_critic", "batch_size", "utd", "lr", "gamma", "tau", "layer_norm", "obs_norm",
+                  "drop_per_critic", "batch_size", "utd", "lr", "gamma", "n_step", "tau", "layer_norm", "obs_norm",
                   "obs_norm_min_std", "discrete_entropy_scale"):
         typ = {f.name: f for f in dataclasses.fields(TQCConfig)}[field]
         flag = "--" + field.replace("_", "-")

@@ -60,6 +60,10 @@ class TQCConfig:
     n_quantiles: int = dataclasses.field(default=25, metadata={"help": "quantiles per critic (M)"})
     drop_per_critic: int = dataclasses.field(default=2, metadata={"help": "top atoms dropped per critic (d)"})
     gamma: float = 0.99
+    n_step: int = dataclasses.field(
+        default=1, metadata={"help": "n-step returns: each stored transition sums n rewards and bootstraps "
+                                     "gamma^n ahead (datasets/nstep.py; 1: the plain 1-step target)"}
+    )
     tau: float = dataclasses.field(default=0.005, metadata={"help": "polyak rate of the target critic"})
     lr: float = dataclasses.field(default=3e-4, metadata={"help": "Adam lr of actor, critic and temperature"})
     batch_size: int = 256
@@ -195,10 +199,13 @@ class _TQCBase(nn.Module):
         return torch.func.functional_call(self.critic, params, args)
 
     def _unpack(self, td: TensorDict):
+        """(obs, action, reward, bootstrap, next obs): the target is reward + bootstrap * next value,
+        bootstrap = gamma (n-step: the row's gamma^k) where the episode goes on, 0 where it ended."""
         c = self.config
         reward = td["next", c.reward_key].reshape(-1, 1)
         not_done = 1.0 - td["next", schema.TD_TERMINATED].reshape(-1, 1).to(reward.dtype)
-        return td[c.obs_key], td[c.action_key], reward, not_done, td["next", c.obs_key]
+        discount = td["next", schema.TD_DISCOUNT].reshape(-1, 1) if c.n_step > 1 else c.gamma
+        return td[c.obs_key], td[c.action_key], reward, discount * not_done, td["next", c.obs_key]
 
     def update_target(self) -> None:
         _polyak(self.target_critic, self.critic, self.config.tau)
@@ -235,11 +242,11 @@ class TQCLoss(_TQCBase):
         """The truncated target atoms [B, N*(M-d)], ascending in each row (no gradient): the pooled
         atoms come sorted, and r + gamma * not_done * (atom - alpha * log pi) keeps their order,
         rounding included (each operation is monotone in the atom)."""
-        _, _, reward, not_done, next_obs = self._unpack(td)
+        _, _, reward, bootstrap, next_obs = self._unpack(td)
         with torch.no_grad():
             next_action, next_log_prob = self.actor.sample(next_obs, self.generator)
             atoms = truncated_atoms(self.target_critic(next_obs, next_action), self.config.drop_per_critic)
-            return reward + self.config.gamma * not_done * (atoms - self.alpha * next_log_prob.unsqueeze(-1))
+            return reward + bootstrap * (atoms - self.alpha * next_log_prob.unsqueeze(-1))
 
     def critic_loss(self, td: TensorDict) -> torch.Tensor:
         obs, action, *_ = self._unpack(td)
@@ -281,13 +288,13 @@ class DiscreteTQCLoss(_TQCBase):
 
     def target(self, td: TensorDict) -> torch.Tensor:
         """Ascending in each row, as the continuous target: a pi-weighted sum of ascending rows."""
-        _, _, reward, not_done, next_obs = self._unpack(td)
+        _, _, reward, bootstrap, next_obs = self._unpack(td)
         with torch.no_grad():
             log_pi = torch.log_softmax(self.actor(next_obs), dim=-1)  # [B, K]
             atoms = truncated_atoms(self.target_critic(next_obs), self.config.drop_per_critic)  # [B, K, A]
             soft = atoms - self.alpha * log_pi.unsqueeze(-1)
             next_atoms = (log_pi.exp().unsqueeze(-1) * soft).sum(dim=-2)  # [B, A]
-            return reward + self.config.gamma * not_done * next_atoms
+            return reward + bootstrap * next_atoms
 
     def critic_loss(self, td: TensorDict) -> torch.Tensor:
         obs, action, *_ = self._unpack(td)
@@ -346,7 +353,7 @@ class TQCAgent:
         config: TQCConfig = TQCConfig(),
         device: str | torch.device = "cpu",
     ):
-        for name in ("n_critics", "n_quantiles", "batch_size", "utd"):
+        for name in ("n_critics", "n_quantiles", "batch_size", "utd", "n_step"):
             if getattr(config, name) < 1:
                 raise ValueError(f"TQC {name} must be >= 1, got {getattr(config, name)} (--{name.replace('_', '-')})")
         if not 0.0 <= config.gamma < 1.0:

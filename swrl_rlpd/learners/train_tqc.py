@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.nstep import NStepQueue
 from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import (
@@ -110,6 +111,8 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
         run.buffer_size, memmap_above=max(200_000, 2**31 // transition_bytes), scratch_dir=out / "replay_memmap"
     )
     replay = MixedReplay(buffer, None, ratio=0.0)
+    c = agent_config
+    n_step = NStepQueue(schema.TD_REWARD, c.gamma, c.n_step) if c.n_step > 1 else None
     config = _run_config(run, agent_config)
     step, episode, elapsed = 0, 0, 0.0
     if run.resume:
@@ -154,12 +157,14 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
             while step < run.steps:
                 action = env.action_space.sample() if step < run.learning_starts else agent.act(obs)
                 next_obs, reward, terminated, truncated, _ = env.step(action)
-                buffer.add(transition(obs, next_obs, {schema.TD_ACTION: agent.action_to_policy(action)},
-                                      {schema.TD_REWARD: reward}, terminated, truncated))
+                step_td = transition(obs, next_obs, {schema.TD_ACTION: agent.action_to_policy(action)},
+                                     {schema.TD_REWARD: reward}, terminated, truncated)
+                for row in n_step.push(step_td, terminated or truncated) if n_step is not None else (step_td,):
+                    buffer.add(row)
                 ep_return += float(reward)
                 ep_length += 1
                 step += 1
-                if step > run.learning_starts:
+                if step > run.learning_starts and len(buffer):
                     metrics = agent.update(replay.sample(agent_config.batch_size, chunks=agent_config.utd))
                     if not all(np.isfinite(list(metrics.values()))):
                         raise FloatingPointError(
