@@ -377,3 +377,57 @@ def test_targets_are_ascending_so_the_loss_may_skip_its_sort(discrete):
     quantiles = quantiles[..., 0, :] if discrete else quantiles
     assert torch.equal(quantile_huber_loss(quantiles, target, target_sorted=True), quantile_huber_loss(quantiles, target))
 
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_the_q_filter_clones_only_the_rows_whose_demonstrated_action_the_critic_rates_no_lower(discrete):
+    """bc_q_filter (Nair et al. 2018): with a critic that rates the demonstrated actions above the
+    actor's, the cloning term is the full one; rated below, it vanishes; mixed, it covers exactly
+    the rows where the demonstration is rated no lower."""
+    obs_space = gym.spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+    space = gym.spaces.Discrete(3) if discrete else gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    n = 32
+    action = torch.zeros(n, dtype=torch.long) if discrete else -torch.ones(n, 2)  # demonstrations: index 0 / -1
+    offline = torch.arange(n) < n // 2
+
+    def critic(obs, act=None):
+        """A frozen critic in the agent's output shapes whose preference the observation sets: where
+        obs[0] < 0 the demonstrated action (index 0, action -1) is rated highest, elsewhere lowest."""
+        sign = torch.where(obs[:, 0] < 0, -1.0, 1.0).unsqueeze(-1)
+        if discrete:
+            return (sign * torch.arange(3.0)).unsqueeze(0).unsqueeze(-1)  # [1, B, K, 1]
+        return (sign * act.sum(-1, keepdim=True)).unsqueeze(0)  # [1, B, 1]
+
+    def actor_loss(batch, weight, q_filter):
+        torch.manual_seed(0)
+        agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
+                                                     drop_per_critic=1, batch_size=n, bc_weight=weight,
+                                                     bc_q_filter=q_filter))
+        if discrete:  # the actor's own choice is index 2 everywhere, never the demonstrated 0
+            with torch.no_grad():
+                agent.loss.actor.net[-1].bias.copy_(torch.tensor([0.0, 0.0, 5.0]))
+        agent.loss._critic_frozen = critic
+        agent.use_generator(0)
+        return float(agent.loss.actor_loss(batch)["loss_actor"].detach()), agent
+
+    for first in (-1.0, 1.0):  # every row prefers the demonstration, then none does
+        batch = _offline_batch(n, 4, action, offline)
+        batch["observation"][:, 0] = first * batch["observation"][:, 0].abs().clamp_min(0.1)
+        plain, _ = actor_loss(batch, 0.0, False)
+        cloned, _ = actor_loss(batch, 2.0, False)
+        filtered, _ = actor_loss(batch, 2.0, True)
+        assert cloned != pytest.approx(plain)
+        assert filtered == pytest.approx(cloned if first < 0 else plain, rel=1e-5)
+    batch = _offline_batch(n, 4, action, offline)  # mixed: the sign of obs[0] decides per row
+    plain, agent = actor_loss(batch, 0.0, False)
+    filtered, agent = actor_loss(batch, 2.0, True)
+    obs = batch["observation"][offline]
+    keep = obs[:, 0] < 0
+    assert 0 < int(keep.sum()) < len(keep)
+    if discrete:
+        bc = -(torch.log_softmax(agent.loss.actor(obs), -1)[:, 0] * keep).mean()
+    else:
+        bc = ((agent.loss.actor.deterministic(obs) - action[offline]).square().sum(-1) * keep).mean()
+    assert filtered - plain == pytest.approx(2.0 * float(bc), rel=1e-4)
+    with pytest.raises(ValueError, match="bc_q_filter"):
+        TQCAgent(obs_space, space, TQCConfig(bc_weight=1.0, bc_q_filter=True, bc_rows="all"))

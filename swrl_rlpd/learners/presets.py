@@ -35,6 +35,9 @@
   (`noise_beta` 1), so that its exploration holds a tilt long enough to see what it pays.
 - `cpu-dagger-nocut-mid-n3`: `cpu-dagger-nocut-mid` with 3-step returns for both policies
   (`n_step` 3, datasets/nstep.py).
+- `cpu-dagger-nocut-mid-qfilter`: `cpu-dagger-nocut-mid` with the S_R cloning Q-filtered
+  (`bc_q_filter`): a demonstrated row is cloned only where the critic values it at least as high
+  as the actor's own action.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -206,10 +209,21 @@ PRESETS["cpu-dagger-nocut-mid-n3"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "agent": {**PRESETS["cpu-dagger-nocut-mid"]["agent"], "n_step": 3},
 }
+# The named learner variant that lets the S_R critic overrule the S_R cloning where it knows better
+# (issue: the force policy): `-mid`'s S_R actor is cloned toward the demonstrations' held pose on
+# every offline row, the near-limit states of the Manual episodes included, where a tilt would pay
+# (the no-cut rule tilting only there: +15.0 %, sr_late_tilt_probe.py); without the cloning
+# (`-free`) it tilts everywhere and loses. The Q-filter (Nair et al. 2018) clones a row only where
+# the critic rates the held pose at least as high as the actor's own action.
+PRESETS["cpu-dagger-nocut-mid-qfilter"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "bc_q_filter": True}},
+}
 
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter")
 
 
 def policy_overrides(run) -> dict[str, dict]:

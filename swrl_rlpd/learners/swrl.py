@@ -146,6 +146,10 @@ class SwRLConfig:
     sr_bc_weight: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "behaviour-cloning weight of the S_R actor on offline rows (default from the preset)"}
     )
+    sr_bc_q_filter: Optional[bool] = dataclasses.field(
+        default=None, metadata={"help": "clone the S_R actor only on the offline rows where its critic values the "
+                                         "demonstrated action at least as high as its own (Q-filter; default from the preset)"}
+    )
     sr_gamma: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "discount of the S_R policy's critic (default from the preset, else 0.99)"}
     )

@@ -16,6 +16,10 @@ Two named options beside the plain algorithm (both off by default):
   With `bc_normalise_q` the RL part of the actor loss is divided by the batch's mean |Q| (no
   gradient), as TD3+BC scales its Q term (lambda = alpha / mean|Q|), so `bc_weight` weighs BC
   against a unit-scale Q whatever the reward scale (R_SR's Q is ~100, R_SK's ~1-10).
+  With `bc_q_filter` a row is cloned only where the critic rates the demonstrated action at least
+  as high as the actor's deterministic one (Nair et al. 2018, "Overcoming exploration in RL with
+  demonstrations"): where the critic has found a better action than the demonstrator's, the actor
+  may take it; elsewhere it stays with the demonstration.
   With `bc_rows="all"` the term covers every row of the batch, toward the expert's action in that
   row's observation (`schema.TD_EXPERT_ACTION`, which the trainer stores), as DAgger labels the
   learner's own states: the demonstrations alone say nothing about the states the other policies
@@ -101,6 +105,11 @@ class TQCConfig:
         default=False,
         metadata={"help": "with bc_weight: divide the actor's RL loss by mean |Q| (TD3+BC), so bc_weight is "
                   "relative to a unit-scale Q"},
+    )
+    bc_q_filter: bool = dataclasses.field(
+        default=False,
+        metadata={"help": "with bc_weight on the offline rows: clone only the rows where the critic rates the "
+                  "demonstrated action at least as high as the actor's own (the Q-filter of Nair et al. 2018)"},
     )
     noise_beta: float = dataclasses.field(
         default=0.0,
@@ -258,7 +267,14 @@ class TQCLoss(_TQCBase):
         dims on every row; the other dims stay cloned toward the demonstrations on the offline rows."""
         rows, target = cloned
         width = target.shape[-1]
-        term = (deterministic[rows][:, :width] - target).square().sum(-1).mean()
+        error = (deterministic[rows][:, :width] - target).square().sum(-1)
+        if self.config.bc_q_filter:  # the rows' labels are their demonstrated actions (bc_rows "offline")
+            obs = td[self.config.obs_key][rows]
+            with torch.no_grad():
+                q = self._critic_frozen(torch.cat([obs, obs]), torch.cat([target, deterministic[rows].detach()]))
+                q_demo, q_actor = q.mean(dim=(0, -1)).chunk(2)
+            error = error * (q_demo >= q_actor)
+        term = error.mean()
         if width < deterministic.shape[-1]:
             offline = self._offline_rows(td)
             if offline is not None:
@@ -312,7 +328,12 @@ class DiscreteTQCLoss(_TQCBase):
         loss = (pi * (self.alpha * log_pi - q)).sum(-1).mean() / self._rl_scale(q, cloned)
         if cloned is not None:
             rows, demo = cloned
-            loss = loss - self.config.bc_weight * log_pi[rows].gather(-1, demo.reshape(-1, 1).long()).mean()
+            log_pi_demo = log_pi[rows].gather(-1, demo.reshape(-1, 1).long()).squeeze(-1)
+            if self.config.bc_q_filter:  # the demonstrated index against the actor's own choice
+                q_rows = q[rows]
+                q_demo = q_rows.gather(-1, demo.reshape(-1, 1).long()).squeeze(-1)
+                log_pi_demo = log_pi_demo * (q_demo >= q_rows.gather(-1, log_pi[rows].argmax(-1, keepdim=True)).squeeze(-1))
+            loss = loss - self.config.bc_weight * log_pi_demo.mean()
         return TensorDict(
             loss_actor=loss,
             loss_alpha=-(self.log_alpha * (self.target_entropy - entropy.detach())).mean(),
@@ -364,6 +385,9 @@ class TQCAgent:
             raise ValueError(f"noise_beta must be >= 0 (0 white, 1 pink), got {config.noise_beta} (--sr-noise-beta)")
         if config.bc_rows not in BC_ROWS:
             raise ValueError(f"bc_rows must be one of {', '.join(BC_ROWS)}, got {config.bc_rows!r}")
+        if config.bc_q_filter and config.bc_rows != "offline":
+            raise ValueError("bc_q_filter compares the critic's value of the demonstrated action with the actor's: "
+                             f"it needs bc_rows='offline', got {config.bc_rows!r}")
         if config.drop_per_critic >= config.n_quantiles:
             raise ValueError(
                 f"drop_per_critic={config.drop_per_critic} must be below n_quantiles={config.n_quantiles}"
