@@ -17,6 +17,7 @@ the seed sequence instead of repeating it.
 from __future__ import annotations
 
 import contextlib
+import functools
 import shutil
 import signal
 from dataclasses import dataclass, field
@@ -33,6 +34,9 @@ from swrl_rlpd.datasets.info import articulation, articulation_unit
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.policies.manual import ManualPolicy
+from swrl_rlpd.policies.tilted import TiltedDemonstrator
+
+DEMO_RULES = ("manual", "manual-nocut")
 
 
 @dataclass
@@ -48,6 +52,37 @@ class CollectConfig:
     workers: int = field(default=1, metadata={"help": "processes running episodes (one env each)"})
     resume: bool = field(default=False, metadata={"help": "append to an existing dataset"})
     repo_id: str = field(default="", metadata={"help": "dataset repo id (default local/<folder>)"})
+    rule: str = field(
+        default="manual",
+        metadata={"help": "the demonstrator's force rule: manual (the paper's Manual baseline) or manual-nocut "
+                  "(the band rule without its near-limit cut)"},
+    )
+    demo_tilt: float = field(
+        default=0.0,
+        metadata={"help": "rad; above 0, each episode holds the S_R rotations at a tilt drawn uniformly within "
+                  "+-demo_tilt (policies/tilted.py), so the demonstrations show what a tilt does; 0: held at "
+                  "the grasp pose, as Manual does"},
+    )
+
+
+def demonstrator_for(config: CollectConfig):
+    """The picklable `policy(env)` factory the config names (the Manual controller by default)."""
+    if config.rule not in DEMO_RULES:
+        raise ValueError(f"--rule must be one of {', '.join(DEMO_RULES)}, got {config.rule!r}")
+    if config.demo_tilt < 0:
+        raise ValueError(f"--demo-tilt must be >= 0 rad (0 holds the grasp pose), got {config.demo_tilt}")
+    cut = config.rule == "manual"
+    if config.demo_tilt > 0:
+        return functools.partial(TiltedDemonstrator, max_tilt=config.demo_tilt, near_limit_cut=cut)
+    return ManualPolicy if cut else functools.partial(ManualPolicy, near_limit_cut=False)
+
+
+def controller_name(policy_factory) -> str:
+    """`module.Class` of a factory, with a partial's arguments, as the dataset's metadata records it."""
+    func = getattr(policy_factory, "func", policy_factory)
+    name = f"{func.__module__}.{func.__qualname__}"
+    keywords = getattr(policy_factory, "keywords", {})
+    return name + (f"({', '.join(f'{k}={v!r}' for k, v in sorted(keywords.items()))})" if keywords else "")
 
 
 @dataclass
@@ -181,16 +216,17 @@ def collect_episodes(
     config: CollectConfig,
     env_kwargs: dict | None = None,
     progress: bool = True,
-    policy_factory=ManualPolicy,
+    policy_factory=None,
     backend: BackendConfig | None = None,
 ) -> CollectResult:
-    """Collect `config.episodes` episodes of `policy_factory(env)` (the Manual controller by
-    default; a picklable callable when workers > 1 or on Ray) into the LeRobot dataset `config.out`,
-    the episodes run on `backend` (default: local processes).
+    """Collect `config.episodes` episodes of `policy_factory(env)` (by default the demonstrator
+    `config.rule` and `config.demo_tilt` name; a picklable callable when workers > 1 or on Ray) into
+    the LeRobot dataset `config.out`, the episodes run on `backend` (default: local processes).
 
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
     env_kwargs = dict(env_kwargs or {})
+    policy_factory = policy_factory or demonstrator_for(config)
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
     root = Path(config.out)
@@ -234,6 +270,13 @@ def collect_episodes(
                 "resume it with the env it was collected with"
             )
         _check_resume_features(root, lerobot_io.user_features(dataset.features), features)
+        recorded = lerobot_io.read_collection_meta(root).get("controller")
+        if recorded and recorded != controller_name(policy_factory):
+            env.close()
+            raise ValueError(
+                f"--resume: {root} was collected by {recorded}, not {controller_name(policy_factory)}; "
+                "resume it with the --rule and --demo-tilt it was collected with"
+            )
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
     journal.write_header(root, features, task)  # before any episode: a repair needs it if info.json tears
@@ -314,7 +357,10 @@ def command_line(config: CollectConfig) -> str:
     """The `swrl-rlpd collect` command that reproduces one collection run."""
     return (
         f"swrl-rlpd collect --env {config.env} --episodes {config.episodes} --out {lerobot_io.portable_path(config.out)} "
-        f"--seed {config.seed} --workers {config.workers}" + (" --resume" if config.resume else "")
+        f"--seed {config.seed} --workers {config.workers}"
+        + (f" --rule {config.rule}" if config.rule != "manual" else "")
+        + (f" --demo-tilt {config.demo_tilt:g}" if config.demo_tilt else "")
+        + (" --resume" if config.resume else "")
     )
 
 
@@ -329,7 +375,7 @@ def _record_collection(root: Path, config: CollectConfig, base, policy_factory, 
         n_redundant=int(base.n_redundant),
         n_force=int(base.action_space["force"].n),
         case_keys=list(base.case_keys),
-        controller=f"{policy_factory.__module__}.{policy_factory.__qualname__}",
+        controller=controller_name(policy_factory),
     )
     # the command, and what it actually wrote (a stopped run writes fewer episodes than it asked for)
     meta["commands"] = list(meta.get("commands", [])) + [f"{command_line(config)}  # wrote {len(seeds)} episodes"]

@@ -20,6 +20,16 @@ MANUAL_RULE = (
     ", the paper's Manual baseline: S_R held at the initial grasp pose, the force stepped by the "
     "object's velocity band and cut near the joint limits"
 )
+TILTED_RULE = (
+    ", exploratory demonstrations: the S_R rotations held at a tilt drawn per episode, the force "
+    "stepped by the object's velocity band"
+)
+
+
+def controller_description(controller: str) -> str:
+    if controller.endswith("ManualPolicy"):
+        return MANUAL_RULE
+    return TILTED_RULE if ".TiltedDemonstrator(" in controller else ""
 
 
 def files_to_upload(root: str | Path) -> list[str]:
@@ -41,7 +51,7 @@ def card_description(root: str | Path) -> str:
         "",
         f"- Environment: `{summary['env_id']}` (swrl-rlpd {collection.get('env_version', 'unknown')}), "
         f"object `{summary['object']}`",
-        f"- Collected with: `{controller}`" + (MANUAL_RULE if controller.endswith("ManualPolicy") else ""),
+        f"- Collected with: `{controller}`" + controller_description(controller),
         f"- {summary['episodes']} episodes, {summary['frames']} frames at {summary['fps']} Hz; "
         f"success rate {summary['success_rate']:.1%}; mean articulation "
         f"{summary['mean_articulation']:.4g} {summary['articulation_unit']}",

@@ -1,14 +1,19 @@
-"""Where the small Manual-controller datasets shipped with the project live (`datasets/` at the
-repository root, one `<object>_manual` per object; `bash datasets/regenerate.sh` rebuilds them)."""
+"""Where the small demonstration datasets shipped with the project live (`datasets/` at the
+repository root: `<object>_manual` per object, the Manual controller's; `<object>_tilted` for the
+valves, the exploratory demonstrations of policies/tilted.py; `bash datasets/regenerate.sh`
+rebuilds them)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 SHIPPED_ROOT = Path(__file__).resolve().parents[2] / "datasets"
+DEMONSTRATIONS = ("manual", "tilted")
 
 
-def shipped_dataset(object_name: str) -> Path | None:
-    """`datasets/<object>_manual` when it holds a finalized dataset, else None."""
-    path = SHIPPED_ROOT / f"{object_name}_manual"
+def shipped_dataset(object_name: str, demonstrations: str = "manual") -> Path | None:
+    """`datasets/<object>_<demonstrations>` when it holds a finalized dataset, else None."""
+    if demonstrations not in DEMONSTRATIONS:
+        raise ValueError(f"demonstrations must be one of {', '.join(DEMONSTRATIONS)}, got {demonstrations!r}")
+    path = SHIPPED_ROOT / f"{object_name}_{demonstrations}"
     return path if (path / "meta" / "info.json").is_file() else None
