@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -12,6 +13,8 @@ import pytest
 import torch
 from tiny_agent import TINY
 
+from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
 from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
@@ -111,3 +114,18 @@ def test_cpu_td3bc_preset_normalises_only_the_sr_actor(tmp_path):
     assert sr.bc_normalise_q and sr.bc_weight > 0
     assert not sk.bc_normalise_q and sk.bc_weight == 10.0
     assert trainer.env.unwrapped.config.sr_alive == "progress"
+
+
+def test_the_tilted_preset_mixes_in_the_exploratory_demonstrations(tmp_path):
+    """`demonstrations: tilted` reaches the offline buffers: the S_R rows are the tilted episodes'
+    (S_R accelerations away from 0), where the Manual dataset's are all 0."""
+    rows = {}
+    for preset in ("cpu-dagger-nocut-mid", "cpu-dagger-nocut-mid-tilted"):
+        run = SwRLConfig(steps=10, out=str(tmp_path / preset), preset=preset, quiet=True)
+        trainer = SwRLTrainer("swrl", run, agent_config_for(preset, **TINY))
+        rows[preset] = (trainer.datasets, trainer.replays["sr"].offline.sample(512)[schema.TD_ACTION_REDUNDANT])
+    (manual, manual_actions), (tilted, tilted_actions) = rows.values()
+    assert [Path(p).name for p in manual] == ["handwheel_manual"] and [Path(p).name for p in tilted] == ["handwheel_tilted"]
+    assert manual_actions.abs().max() == 0 and tilted_actions.abs().max() > 0.1
+    with pytest.raises(ValueError, match="demonstrations must be one of"):
+        shipped_dataset("handwheel", "tilded")

@@ -38,6 +38,8 @@
 - `cpu-dagger-nocut-mid-qfilter`: `cpu-dagger-nocut-mid` with the S_R cloning Q-filtered
   (`bc_q_filter`): a demonstrated row is cloned only where the critic values it at least as high
   as the actor's own action.
+- `cpu-dagger-nocut-mid-tilted`: `cpu-dagger-nocut-mid` mixing in the exploratory demonstrations
+  `datasets/<object>_tilted` (the no-cut rule, each episode at its own S_R tilt) instead of Manual's.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -221,6 +223,14 @@ PRESETS["cpu-dagger-nocut-mid-qfilter"] = {
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "bc_q_filter": True}},
 }
 
+# The named data variant that shows the S_R critic what a tilt does (issue: the force policy): the
+# Manual demonstrations hold S_R at the grasp pose, one action in every state, so the offline half of
+# each S_R batch has no counterfactual, and the S_R policy learns the tilts only from its own
+# exploration. `datasets/<object>_tilted` (policies/tilted.py) has the same seeds and cases, the
+# force of the no-cut rule `-mid` clones S_K toward, and each episode's S_R rotations held at a tilt
+# drawn within the 0.3 rad clamp, so every episode shows how far its tilt lets that force turn.
+PRESETS["cpu-dagger-nocut-mid-tilted"] = {**PRESETS["cpu-dagger-nocut-mid"], "demonstrations": "tilted"}
+
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter")
@@ -253,6 +263,12 @@ def dagger_rule_for(run) -> str:
     if rule not in DAGGER_RULES:
         raise ValueError(f"preset {run.preset!r}: dagger_rule must be one of {', '.join(DAGGER_RULES)}, got {rule!r}")
     return rule
+
+
+def demonstrations_for(run) -> str:
+    """Which shipped datasets a run mixes in when --dataset names none: the preset's
+    `demonstrations` ("tilted": datasets/<object>_tilted), else the Manual ones."""
+    return PRESETS[run.preset].get("demonstrations", "manual")
 
 
 def sr_alive_for(run) -> str:

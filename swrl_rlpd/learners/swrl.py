@@ -87,6 +87,7 @@ from swrl_rlpd.learners.presets import (
     PRESETS,
     agent_config_for,
     dagger_rule_for,
+    demonstrations_for,
     policy_overrides,
     env_settings_for,
 )
@@ -317,9 +318,18 @@ class SwRLTrainer:
         self.timing = {"sim_s": 0.0, "learn_s": 0.0, "act_s": 0.0, "prior_wall_s": 0.0}
 
     def _shipped_dataset(self) -> tuple[str, ...]:
-        """The valve tasks use Manual data by default: the shipped dataset when none is given."""
-        shipped = shipped_dataset(self.object_name)
-        return (str(shipped),) if get_object(self.object_name).offline_data_by_default and shipped else ()
+        """The valve tasks use shipped data by default when none is given: the Manual dataset, or the
+        one the preset's `demonstrations` names."""
+        if not get_object(self.object_name).offline_data_by_default:
+            return ()
+        kind = demonstrations_for(self.run)
+        shipped = shipped_dataset(self.object_name, kind)
+        if shipped is None and kind != "manual":
+            raise FileNotFoundError(
+                f"preset {self.run.preset!r} mixes in datasets/{self.object_name}_{kind}, which is missing: "
+                "rebuild the shipped datasets with `bash datasets/regenerate.sh`, or name one with --dataset"
+            )
+        return (str(shipped),) if shipped else ()
 
     def _offline_data(self) -> TensorDict:
         if not self.datasets:
