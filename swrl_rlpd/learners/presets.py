@@ -207,6 +207,8 @@ PRESETS["cpu-dagger-nocut-mid-pink"] = {
 # a reward travels one step back per round of target updates with 1-step targets; with 3 steps the
 # S_R critic sees a joint-limit ending three times as soon, at the cost of the bias of summing
 # along the exploring policy's own actions (no off-policy correction, as DrQ-v2 and Rainbow).
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/n3_seed0): worse, handwheel
+# seed 0 +6.6 % (`-mid` +14.6 %), -6.0 +- 3.3 % below its S_K half; kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-n3"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "agent": {**PRESETS["cpu-dagger-nocut-mid"]["agent"], "n_step": 3},
