@@ -127,5 +127,9 @@ def test_the_tilted_preset_mixes_in_the_exploratory_demonstrations(tmp_path):
     (manual, manual_actions), (tilted, tilted_actions) = rows.values()
     assert [Path(p).name for p in manual] == ["handwheel_manual"] and [Path(p).name for p in tilted] == ["handwheel_tilted"]
     assert manual_actions.abs().max() == 0 and tilted_actions.abs().max() > 0.1
+    combined = SwRLConfig(steps=10, out=str(tmp_path / "both"), preset="cpu-dagger-nocut-mid-tilted-qfilter", quiet=True)
+    both = SwRLTrainer("swrl", combined, agent_config_for(combined.preset, **TINY))
+    assert [Path(p).name for p in both.datasets] == ["handwheel_tilted"] and both.agents["sr"].config.bc_q_filter
+    assert not both.agents["sk"].config.bc_q_filter
     with pytest.raises(ValueError, match="demonstrations must be one of"):
         shipped_dataset("handwheel", "tilded")

@@ -40,6 +40,7 @@
   as the actor's own action.
 - `cpu-dagger-nocut-mid-tilted`: `cpu-dagger-nocut-mid` mixing in the exploratory demonstrations
   `datasets/<object>_tilted` (the no-cut rule, each episode at its own S_R tilt) instead of Manual's.
+  `cpu-dagger-nocut-mid-tilted-qfilter` the same with the S_R cloning Q-filtered.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -232,6 +233,12 @@ PRESETS["cpu-dagger-nocut-mid-qfilter"] = {
 # force of the no-cut rule `-mid` clones S_K toward, and each episode's S_R rotations held at a tilt
 # drawn within the 0.3 rad clamp, so every episode shows how far its tilt lets that force turn.
 PRESETS["cpu-dagger-nocut-mid-tilted"] = {**PRESETS["cpu-dagger-nocut-mid"], "demonstrations": "tilted"}
+# The same data with the S_R cloning Q-filtered (Nair et al. 2018 pair demonstrations with the
+# filter): the tilted rows' S_R actions drive toward tilts drawn at random, some of which cost, so the
+# S_R actor clones a row only where its critic rates that action at least as high as its own.
+PRESETS["cpu-dagger-nocut-mid-tilted-qfilter"] = {
+    **PRESETS["cpu-dagger-nocut-mid-qfilter"], "demonstrations": "tilted",
+}
 
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
