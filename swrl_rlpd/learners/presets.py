@@ -232,6 +232,9 @@ PRESETS["cpu-dagger-nocut-mid-qfilter"] = {
 # exploration. `datasets/<object>_tilted` (policies/tilted.py) has the same seeds and cases, the
 # force of the no-cut rule `-mid` clones S_K toward, and each episode's S_R rotations held at a tilt
 # drawn within the 0.3 rad clamp, so every episode shows how far its tilt lets that force turn.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/tilted_seed0): worse,
+# handwheel seed 0 +9.4 % (`-mid` +14.6 %), -3.2 +- 2.7 % below its S_K half: the S_R actor clones
+# the random tilts and tilts in 87 % of the steps; kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-tilted"] = {**PRESETS["cpu-dagger-nocut-mid"], "demonstrations": "tilted"}
 # The same data with the S_R cloning Q-filtered (Nair et al. 2018 pair demonstrations with the
 # filter): the tilted rows' S_R actions drive toward tilts drawn at random, some of which cost, so the
