@@ -220,6 +220,8 @@ PRESETS["cpu-dagger-nocut-mid-n3"] = {
 # (the no-cut rule tilting only there: +15.0 %, sr_late_tilt_probe.py); without the cloning
 # (`-free`) it tilts everywhere and loses. The Q-filter (Nair et al. 2018) clones a row only where
 # the critic rates the held pose at least as high as the actor's own action.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/qf_seed0): worse,
+# handwheel seed 0 +9.7 % (`-mid` +14.6 %), -2.8 +- 2.0 % below its S_K half; kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-qfilter"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
