@@ -241,6 +241,8 @@ PRESETS["cpu-dagger-nocut-mid-tilted"] = {**PRESETS["cpu-dagger-nocut-mid"], "de
 # The same data with the S_R cloning Q-filtered (Nair et al. 2018 pair demonstrations with the
 # filter): the tilted rows' S_R actions drive toward tilts drawn at random, some of which cost, so the
 # S_R actor clones a row only where its critic rates that action at least as high as its own.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/tq_seed0): worse, handwheel
+# seed 0 +6.9 %, -5.7 +- 3.0 % below its S_K half, 12 grasps lost; kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-tilted-qfilter"] = {
     **PRESETS["cpu-dagger-nocut-mid-qfilter"], "demonstrations": "tilted",
 }
