@@ -173,7 +173,7 @@ def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str,
             epochs=config.bc_epochs, seed=config.seed, quiet=True,
         ))
         return method, object_name, metrics
-    from swrl_rlpd.learners.presets import PRESETS, agent_config_for
+    from swrl_rlpd.learners.presets import agent_config_for, demonstrations_for
     from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
 
     resume = (run / "checkpoint").is_dir()
@@ -181,7 +181,7 @@ def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str,
     if config.offline_ratio is not None:
         offline = dict(offline_ratio_sk=config.offline_ratio, offline_ratio_sr=config.offline_ratio)
         if config.offline_ratio > 0:
-            offline["dataset"] = (str(manual_dataset(object_name, PRESETS[config.preset].get("demonstrations", "manual"))),)
+            offline["dataset"] = (str(manual_dataset(object_name, demonstrations_for(config))),)
     train = SwRLConfig(
         env=ENV_ID_OF[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
