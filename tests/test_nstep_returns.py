@@ -105,7 +105,7 @@ def test_swrl_trains_with_n_step_buffers_online_and_offline(tmp_path):
         discounts = online["next", schema.TD_DISCOUNT].flatten().tolist()
         gamma = trainer.agents[name].config.gamma
         assert discounts and all(min(abs(d - gamma**k) for k in (1, 2, 3)) < 1e-6 for d in discounts)
-        held = len(trainer.n_step_queues[name])  # the episode in progress's last steps wait for their k
+        held = len(trainer.target_queues[name])  # the episode in progress's last steps wait for their k
         assert held == 2 and len(trainer.buffers[name]) + held == 40
         offline = trainer.replays[name].offline.storage[:]
         assert (offline["next", schema.TD_DISCOUNT] < gamma**2 + 1e-6).float().mean() > 0.9  # mostly 3 steps ahead

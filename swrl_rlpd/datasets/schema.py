@@ -74,6 +74,9 @@ TD_OFFLINE = "is_offline"
 TD_EXPERT_ACTION = "expert_action"
 # under `next` of an n-step transition: gamma^k, the bootstrap's discount over its k steps (datasets/nstep.py)
 TD_DISCOUNT = "discount"
+# the discounted return from the row's step to the end of its episode along the stored actions, the
+# lower bound of a `TQCConfig.mc_bound` policy's targets (datasets/mc_returns.py)
+TD_MC_RETURN = "mc_return"
 
 FRAME_NAMES = (
     [f"q{i}_norm" for i in range(1, 8)]

@@ -6,6 +6,9 @@
 - `open_log`: the per-episode CSV log, continued on resume;
 - `transition`: one env step as the replay buffers store it (observation, actions and rewards
   under the given keys, flags under `next`);
+- `target_queue` / `offline_targets`: what a policy's targets need stored with each transition
+  beyond the step itself (n-step sums, datasets/nstep.py; Monte-Carlo returns,
+  datasets/mc_returns.py), for the online stream and for whole offline episodes;
 - `saving_on_exit`: the loop body runs with SIGTERM treated as Ctrl-C; when it ends normally or
   by a signal, the checkpoint is written with further signals held back; when it fails (a
   non-finite loss, a learner's exception), nothing is written and the last good checkpoint stays.
@@ -23,8 +26,11 @@ import torch
 from tensordict import TensorDict
 
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.datasets.mc_returns import EpisodeQueue, with_mc_returns
+from swrl_rlpd.datasets.nstep import NStepQueue, n_step_transitions
 from swrl_rlpd.interrupts import signals_deferred, terminate_as_interrupt
 from swrl_rlpd.learners.checkpoint import checkpoint_dir
+from swrl_rlpd.learners.tqc import TQCConfig
 
 # Small networks gain nothing from more threads, and on a busy machine OpenMP's spinning threads
 # make an update 10-40x slower (measured: 2.8 ms with 1 thread, 104 ms with 2 on 2 shared cores).
@@ -71,6 +77,25 @@ def transition(obs, next_obs, actions: dict[str, torch.Tensor], rewards: dict[st
         schema.TD_DONE: flag(terminated or truncated),
     })
     return TensorDict({schema.TD_OBS: as_obs(obs), **actions, "next": nxt}, batch_size=[])
+
+
+def target_queue(config: TQCConfig) -> NStepQueue | EpisodeQueue | None:
+    """The queue an online transition passes through before it is stored, for a policy whose
+    targets look past its step (n_step > 1, mc_bound); None where the step is stored as it comes."""
+    if config.n_step > 1:
+        return NStepQueue(config.reward_key, config.gamma, config.n_step)
+    if config.mc_bound:
+        return EpisodeQueue(config.reward_key, config.gamma)
+    return None
+
+
+def offline_targets(data: TensorDict, episode_index: torch.Tensor, config: TQCConfig) -> TensorDict:
+    """Offline transitions [T] (whole episodes in order) as `target_queue` would store them."""
+    if config.n_step > 1:
+        return n_step_transitions(data, episode_index, config.reward_key, config.gamma, config.n_step)
+    if config.mc_bound:
+        return with_mc_returns(data, episode_index, config.reward_key, config.gamma)
+    return data
 
 
 @contextlib.contextmanager

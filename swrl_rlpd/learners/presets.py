@@ -28,7 +28,9 @@
   env's 0.6 rad): the S_R policy may tilt the hand away from the wrist's joint limit;
   `cpu-dagger-nocut-mid` the same with the clamp at 0.3 rad.
 - `cpu-dagger-nocut-mid-long`: `cpu-dagger-nocut-mid` with the S_R critic's discount at 0.998
-  instead of 0.99, so that it sees the joint limit at the end of an episode.
+  instead of 0.99, so that it sees the joint limit at the end of an episode;
+  `cpu-dagger-nocut-mid-long-mc` the same with the S_R targets lower-bounded by each row's
+  Monte-Carlo return (`mc_bound`), so that what an episode earned reaches its first steps at once.
 - `cpu-dagger-nocut-mid-free`: `cpu-dagger-nocut-mid` without the S_R actor's behaviour cloning
   (the plain TQC actor for S_R), so that only its critic decides whether to tilt.
 - `cpu-dagger-nocut-mid-pink`: `cpu-dagger-nocut-mid` with pink acting noise for the S_R policy
@@ -246,10 +248,22 @@ PRESETS["cpu-dagger-nocut-mid-tilted"] = {**PRESETS["cpu-dagger-nocut-mid"], "de
 PRESETS["cpu-dagger-nocut-mid-tilted-qfilter"] = {
     **PRESETS["cpu-dagger-nocut-mid-qfilter"], "demonstrations": "tilted",
 }
+# The named learner variant that hands the S_R critic what each episode earned (issue: the force
+# policy): `-long`'s 0.998 discount makes a tilt that delays the joint-limit ending worth ~16 from an
+# episode's start (0.2 at 0.99), but a 1-step target carries that back one step per backup, and
+# `-long` was measured below `-mid`. Here every S_R target atom is lifted to at least the row's
+# discounted return to the end of its episode (`mc_bound`, datasets/mc_returns.py; MCAC, Wilcox et
+# al. NeurIPS 2022), offline rows and online ones alike, so an episode that a tilt kept going pays
+# all of its steps at once. The S_K policy keeps `-mid`'s.
+PRESETS["cpu-dagger-nocut-mid-long-mc"] = {
+    **PRESETS["cpu-dagger-nocut-mid-long"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid-long"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid-long"]["policies"]["sr"], "mc_bound": True}},
+}
 
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter", "mc_bound")
 
 
 def policy_overrides(run) -> dict[str, dict]:

@@ -59,7 +59,6 @@ import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.lerobot_io import read_collection_meta
-from swrl_rlpd.datasets.nstep import NStepQueue, n_step_transitions
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, MixedReplay, load_many, online_buffer
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
@@ -78,9 +77,11 @@ from swrl_rlpd.learners.learner_process import LearnerDied, LearnerProcess
 from swrl_rlpd.learners.offpolicy import (
     RESUMABLE_RUN_FIELDS,
     check_run_folder,
+    offline_targets,
     open_log,
     resolve_device,
     saving_on_exit,
+    target_queue,
     transition,
 )
 from swrl_rlpd.learners.presets import (
@@ -153,6 +154,10 @@ class SwRLConfig:
     )
     sr_gamma: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "discount of the S_R policy's critic (default from the preset, else 0.99)"}
+    )
+    sr_mc_bound: Optional[bool] = dataclasses.field(
+        default=None, metadata={"help": "lift the S_R critic's targets to at least each row's Monte-Carlo return "
+                                         "(MCAC; datasets/mc_returns.py; default from the preset)"}
     )
     sr_noise_beta: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "temporal colour of the S_R policy's acting noise, power ~ 1/f^beta "
@@ -286,9 +291,8 @@ class SwRLTrainer:
                        if self.expert_labelled else None)
         self.keys = {n: buffer_keys(n) + ([schema.TD_EXPERT_ACTION] if n in self.expert_labelled else [])
                      for n in self.names}
-        # n-step policies store each transition once its n steps are known (datasets/nstep.py)
-        self.n_step_queues = {n: NStepQueue(a.config.reward_key, a.config.gamma, a.config.n_step)
-                              for n, a in self.agents.items() if a.config.n_step > 1}
+        # n-step and mc_bound policies store each transition once what their targets need is known
+        self.target_queues = {n: q for n, a in self.agents.items() if (q := target_queue(a.config)) is not None}
         self.datasets = tuple(run.dataset) or self._shipped_dataset()
         ratios = {
             "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(self.datasets)),
@@ -304,10 +308,7 @@ class SwRLTrainer:
         for n in self.names:
             offline_n = None
             if ratios[n] > 0:
-                data = offline.select(*self.keys[n])
-                if n in self.n_step_queues:
-                    c = self.agents[n].config
-                    data = n_step_transitions(data, offline[EPISODE_INDEX], c.reward_key, c.gamma, c.n_step)
+                data = offline_targets(offline.select(*self.keys[n]), offline[EPISODE_INDEX], self.agents[n].config)
                 offline_n = TensorDictReplayBuffer(storage=LazyTensorStorage(len(data)))
                 offline_n.extend(data)
                 self._offline_frames[n] = data[schema.TD_OBS]
@@ -402,8 +403,8 @@ class SwRLTrainer:
         episode_over = bool(td["next", schema.TD_DONE])
         for n in self.names:
             row = td.select(*self.keys[n])
-            if n in self.n_step_queues:
-                for complete in self.n_step_queues[n].push(row, episode_over):
+            if n in self.target_queues:
+                for complete in self.target_queues[n].push(row, episode_over):
                     self.buffers[n].add(complete)
             else:
                 self.buffers[n].add(row)

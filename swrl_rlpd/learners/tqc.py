@@ -68,6 +68,10 @@ class TQCConfig:
         default=1, metadata={"help": "n-step returns: each stored transition sums n rewards and bootstraps "
                                      "gamma^n ahead (datasets/nstep.py; 1: the plain 1-step target)"}
     )
+    mc_bound: bool = dataclasses.field(
+        default=False, metadata={"help": "lift the target atoms to at least the row's Monte-Carlo return-to-go "
+                                         "(MCAC, Wilcox et al. 2022; datasets/mc_returns.py; 1-step targets only)"}
+    )
     tau: float = dataclasses.field(default=0.005, metadata={"help": "polyak rate of the target critic"})
     lr: float = dataclasses.field(default=3e-4, metadata={"help": "Adam lr of actor, critic and temperature"})
     batch_size: int = 256
@@ -219,6 +223,13 @@ class _TQCBase(nn.Module):
     def update_target(self) -> None:
         _polyak(self.target_critic, self.critic, self.config.tau)
 
+    def _bounded(self, atoms: torch.Tensor, td: TensorDict) -> torch.Tensor:
+        """The target atoms [B, A], under mc_bound each at least its row's Monte-Carlo return (a
+        max with one number per row keeps every row ascending)."""
+        if not self.config.mc_bound:
+            return atoms
+        return torch.maximum(atoms, td[schema.TD_MC_RETURN].reshape(-1, 1).to(atoms.dtype))
+
     def _rl_scale(self, q: torch.Tensor, cloned: Optional[tuple]) -> torch.Tensor | float:
         """The divisor of the actor's RL loss: mean |Q| (no gradient) under bc_normalise_q while
         the BC term applies, else 1."""
@@ -255,7 +266,7 @@ class TQCLoss(_TQCBase):
         with torch.no_grad():
             next_action, next_log_prob = self.actor.sample(next_obs, self.generator)
             atoms = truncated_atoms(self.target_critic(next_obs, next_action), self.config.drop_per_critic)
-            return reward + bootstrap * (atoms - self.alpha * next_log_prob.unsqueeze(-1))
+            return self._bounded(reward + bootstrap * (atoms - self.alpha * next_log_prob.unsqueeze(-1)), td)
 
     def critic_loss(self, td: TensorDict) -> torch.Tensor:
         obs, action, *_ = self._unpack(td)
@@ -310,7 +321,7 @@ class DiscreteTQCLoss(_TQCBase):
             atoms = truncated_atoms(self.target_critic(next_obs), self.config.drop_per_critic)  # [B, K, A]
             soft = atoms - self.alpha * log_pi.unsqueeze(-1)
             next_atoms = (log_pi.exp().unsqueeze(-1) * soft).sum(dim=-2)  # [B, A]
-            return reward + bootstrap * next_atoms
+            return self._bounded(reward + bootstrap * next_atoms, td)
 
     def critic_loss(self, td: TensorDict) -> torch.Tensor:
         obs, action, *_ = self._unpack(td)
@@ -388,6 +399,8 @@ class TQCAgent:
         if config.bc_q_filter and config.bc_rows != "offline":
             raise ValueError("bc_q_filter compares the critic's value of the demonstrated action with the actor's: "
                              f"it needs bc_rows='offline', got {config.bc_rows!r}")
+        if config.mc_bound and config.n_step > 1:
+            raise ValueError(f"mc_bound lower-bounds 1-step targets; it cannot be combined with n_step={config.n_step}")
         if config.drop_per_critic >= config.n_quantiles:
             raise ValueError(
                 f"drop_per_critic={config.drop_per_critic} must be below n_quantiles={config.n_quantiles}"

@@ -22,7 +22,6 @@ from tqdm import tqdm
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
 from swrl_rlpd.datasets import schema
-from swrl_rlpd.datasets.nstep import NStepQueue
 from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import (
@@ -38,6 +37,7 @@ from swrl_rlpd.learners.offpolicy import (
     open_log,
     resolve_device,
     saving_on_exit,
+    target_queue,
     transition,
 )
 from swrl_rlpd.learners.tqc import DEFAULT_NOISE_STEPS, TQCAgent, TQCConfig
@@ -112,7 +112,7 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
     )
     replay = MixedReplay(buffer, None, ratio=0.0)
     c = agent_config
-    n_step = NStepQueue(schema.TD_REWARD, c.gamma, c.n_step) if c.n_step > 1 else None
+    queue = target_queue(c)  # n-step sums or Monte-Carlo returns: stored once known
     config = _run_config(run, agent_config)
     step, episode, elapsed = 0, 0, 0.0
     if run.resume:
@@ -159,7 +159,7 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
                 next_obs, reward, terminated, truncated, _ = env.step(action)
                 step_td = transition(obs, next_obs, {schema.TD_ACTION: agent.action_to_policy(action)},
                                      {schema.TD_REWARD: reward}, terminated, truncated)
-                for row in n_step.push(step_td, terminated or truncated) if n_step is not None else (step_td,):
+                for row in queue.push(step_td, terminated or truncated) if queue is not None else (step_td,):
                     buffer.add(row)
                 ep_return += float(reward)
                 ep_length += 1
