@@ -7,6 +7,7 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 import torch
+from episode_rows import episode_rows, stream
 from tensordict import TensorDict
 from tiny_agent import TINY
 
@@ -22,21 +23,6 @@ from swrl_rlpd.learners.train_tqc import TrainTQCConfig, train
 GAMMA = 0.9
 
 
-def _steps(rewards, terminated_last: bool) -> TensorDict:
-    t = len(rewards)
-    term = torch.zeros(t, 1, dtype=torch.bool)
-    term[-1] = terminated_last
-    return TensorDict({
-        schema.TD_OBS: torch.arange(t, dtype=torch.float32).unsqueeze(-1),
-        schema.TD_ACTION: torch.zeros(t, 1),
-        "next": {
-            schema.TD_OBS: torch.arange(1, t + 1, dtype=torch.float32).unsqueeze(-1),
-            schema.TD_REWARD: torch.tensor(rewards, dtype=torch.float32).unsqueeze(-1),
-            schema.TD_TERMINATED: term,
-        },
-    }, batch_size=[t])
-
-
 def test_the_return_to_go_sums_the_discounted_rewards_to_the_end_of_each_episode_only():
     g = GAMMA
     returns = mc_returns(torch.tensor([1.0, 2.0, -100.0, 5.0, 6.0]), torch.tensor([0, 0, 0, 1, 1]), g)
@@ -46,14 +32,9 @@ def test_the_return_to_go_sums_the_discounted_rewards_to_the_end_of_each_episode
 
 
 def test_the_online_queue_releases_an_episode_at_its_end_with_what_the_batch_transform_gives():
-    episodes = [_steps([1.0, 0.0, 2.0], True), _steps([4.0, 1.0], False)]
+    episodes = [episode_rows([1.0, 0.0, 2.0], True), episode_rows([4.0, 1.0], False)]
     queue = EpisodeQueue(schema.TD_REWARD, GAMMA)
-    stored, released_at = [], []
-    for td in episodes:
-        for i in range(len(td)):
-            ready = queue.push(td[i], episode_over=i == len(td) - 1)
-            stored += ready
-            released_at.append(len(ready))
+    stored, released_at = stream(queue, episodes)
     assert released_at == [0, 0, 3, 0, 2] and len(queue) == 0
     expected = with_mc_returns(torch.cat(episodes), torch.tensor([0, 0, 0, 1, 1]), schema.TD_REWARD, GAMMA)
     assert (torch.stack(stored) == expected).all()

@@ -7,6 +7,7 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 import torch
+from episode_rows import episode_rows, stream
 from tensordict import TensorDict
 from tiny_agent import TINY
 
@@ -20,25 +21,8 @@ from swrl_rlpd.learners.train_tqc import TrainTQCConfig, train
 GAMMA = 0.9
 
 
-def _steps(rewards, terminated_last: bool) -> TensorDict:
-    """One episode of 1-step transitions whose observations are the step numbers."""
-    t = len(rewards)
-    term = torch.zeros(t, 1, dtype=torch.bool)
-    term[-1] = terminated_last
-    return TensorDict({
-        schema.TD_OBS: torch.arange(t, dtype=torch.float32).unsqueeze(-1),
-        schema.TD_ACTION: torch.arange(t, dtype=torch.float32).unsqueeze(-1) * 10,
-        "next": {
-            schema.TD_OBS: torch.arange(1, t + 1, dtype=torch.float32).unsqueeze(-1),
-            schema.TD_REWARD: torch.tensor(rewards, dtype=torch.float32).unsqueeze(-1),
-            schema.TD_TERMINATED: term,
-            schema.TD_DONE: torch.ones(t, 1, dtype=torch.bool) & (torch.arange(t) == t - 1).unsqueeze(-1),
-        },
-    }, batch_size=[t])
-
-
 def test_n_step_rows_sum_the_rewards_ahead_within_their_episode_and_bootstrap_gamma_to_the_k():
-    first, second = _steps([1.0, 2.0, 3.0, 4.0], terminated_last=True), _steps([5.0, 6.0], terminated_last=False)
+    first, second = episode_rows([1.0, 2.0, 3.0, 4.0], terminated_last=True), episode_rows([5.0, 6.0], terminated_last=False)
     td = torch.cat([first, second])
     episode = torch.tensor([0, 0, 0, 0, 1, 1])
     out = n_step_transitions(td, episode, schema.TD_REWARD, GAMMA, 3)
@@ -58,14 +42,9 @@ def test_n_step_rows_sum_the_rewards_ahead_within_their_episode_and_bootstrap_ga
 
 
 def test_the_online_queue_stores_what_the_batch_transform_gives_and_nothing_of_an_episode_too_early():
-    episodes = [_steps([1.0, 0.0, 2.0, 1.0, 3.0], True), _steps([4.0, 1.0], False)]
+    episodes = [episode_rows([1.0, 0.0, 2.0, 1.0, 3.0], True), episode_rows([4.0, 1.0], False)]
     queue = NStepQueue(schema.TD_REWARD, GAMMA, 3)
-    stored, released_at = [], []
-    for td in episodes:
-        for i in range(len(td)):
-            ready = queue.push(td[i], episode_over=i == len(td) - 1)
-            stored += ready
-            released_at.append(len(ready))
+    stored, released_at = stream(queue, episodes)
     assert released_at == [0, 0, 1, 1, 3, 0, 2]  # n - 1 steps late, the rest at the episode's end
     expected = n_step_transitions(torch.cat(episodes), torch.tensor([0] * 5 + [1] * 2), schema.TD_REWARD, GAMMA, 3)
     assert (torch.stack(stored) == expected).all()
