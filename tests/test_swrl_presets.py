@@ -133,3 +133,16 @@ def test_the_tilted_preset_mixes_in_the_exploratory_demonstrations(tmp_path):
     assert not both.agents["sk"].config.bc_q_filter
     with pytest.raises(ValueError, match="demonstrations must be one of"):
         shipped_dataset("handwheel", "tilded")
+
+
+def test_the_utd2_preset_doubles_only_the_critic_steps_and_its_trainer_draws_two_batches(tmp_path):
+    utd2, mid = agent_config_for("cpu-dagger-nocut-mid-utd2"), agent_config_for("cpu-dagger-nocut-mid")
+    assert utd2.utd == 2 and mid.utd == 1
+    assert {**vars(utd2), "utd": 1} == vars(mid)
+    assert PRESETS["cpu-dagger-nocut-mid-utd2"]["updates_per_round"] == PRESETS["cpu-dagger-nocut-mid"]["updates_per_round"]
+    config = SwRLConfig(env=ENV, steps=30, out=str(tmp_path / "run"), quiet=True, learning_starts=20, update_every=5,
+                        updates_per_round=1, parallel_learners=False, preset="cpu-dagger-nocut-mid-utd2")
+    trainer = SwRLTrainer("swrl", config, agent_config_for("cpu-dagger-nocut-mid-utd2", **TINY))
+    trainer.train()
+    steps = {name: int(opt.state_dict()["state"][0]["step"]) for name, opt in trainer.agents["sr"].optimizers.items()}
+    assert trainer.updates["sr"] == steps["actor"] > 0 and steps["critic"] == 2 * steps["actor"]

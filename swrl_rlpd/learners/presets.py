@@ -31,6 +31,7 @@
   instead of 0.99, so that it sees the joint limit at the end of an episode;
   `cpu-dagger-nocut-mid-long-mc` the same with the S_R targets lower-bounded by each row's
   Monte-Carlo return (`mc_bound`), so that what an episode earned reaches its first steps at once.
+- `cpu-dagger-nocut-mid-utd2`: `cpu-dagger-nocut-mid` with two critic steps per update (`utd` 2).
 - `cpu-dagger-nocut-mid-free`: `cpu-dagger-nocut-mid` without the S_R actor's behaviour cloning
   (the plain TQC actor for S_R), so that only its critic decides whether to tilt.
 - `cpu-dagger-nocut-mid-pink`: `cpu-dagger-nocut-mid` with pink acting noise for the S_R policy
@@ -259,6 +260,14 @@ PRESETS["cpu-dagger-nocut-mid-long-mc"] = {
     **PRESETS["cpu-dagger-nocut-mid-long"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-long"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid-long"]["policies"]["sr"], "mc_bound": True}},
+}
+# The named learner variant with more critic updates per env step (issue: the force policy, "UTD
+# chosen by measurement"; RLPD's own recipe raises it to 10-20 with LayerNorm and an ensemble, which
+# these critics have): each update takes two critic steps on two batches, then one actor step, for
+# both policies (UTD 1.33 against 0.67), so the critics fit the same env steps twice as often.
+PRESETS["cpu-dagger-nocut-mid-utd2"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "agent": {**PRESETS["cpu-dagger-nocut-mid"]["agent"], "utd": 2},
 }
 
 DAGGER_RULES = ("manual", "manual-nocut")
