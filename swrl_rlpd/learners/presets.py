@@ -256,6 +256,9 @@ PRESETS["cpu-dagger-nocut-mid-tilted-qfilter"] = {
 # discounted return to the end of its episode (`mc_bound`, datasets/mc_returns.py; MCAC, Wilcox et
 # al. NeurIPS 2022), offline rows and online ones alike, so an episode that a tilt kept going pays
 # all of its steps at once. The S_K policy keeps `-mid`'s.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/lmc_seed0): worse, handwheel
+# seed 0 +9.4 % (`-mid` +14.6 %, `-long` +11.7 %), -3.2 +- 2.9 % below its S_K half, no grasp lost;
+# kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-long-mc"] = {
     **PRESETS["cpu-dagger-nocut-mid-long"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-long"]["policies"],
