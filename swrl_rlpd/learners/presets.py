@@ -268,8 +268,8 @@ PRESETS["cpu-dagger-nocut-mid-long-mc"] = {
 # chosen by measurement"; RLPD's own recipe raises it to 10-20 with LayerNorm and an ensemble, which
 # these critics have): each update takes two critic steps on two batches, then one actor step, for
 # both policies (UTD 1.33 against 0.67), so the critics fit the same env steps twice as often.
-# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/utd2_seed0): level, handwheel
-# seed 0 +14.5 % (`-mid` +14.6 %), +1.9 +- 2.3 % above its S_K half; at 26 env steps/s, one seed.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_wide_100k/utd2_seed*): level, handwheel
+# seeds 0, 1 +14.5 %, +12.1 % (`-mid` +14.6, +13.0), +0.7 +- 1.2 % above its S_K half; kept as a setting.
 PRESETS["cpu-dagger-nocut-mid-utd2"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "agent": {**PRESETS["cpu-dagger-nocut-mid"]["agent"], "utd": 2},
