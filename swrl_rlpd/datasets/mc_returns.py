@@ -24,13 +24,18 @@ from tensordict import TensorDict
 from swrl_rlpd.datasets import schema
 
 
+def _check_gamma(gamma: float) -> None:
+    if not 0.0 <= gamma < 1.0:
+        raise ValueError(f"gamma must be in [0, 1), got {gamma}")
+
+
 def mc_returns(reward: torch.Tensor, episode_index: torch.Tensor, gamma: float) -> torch.Tensor:
     """Return-to-go [T] of rewards [T] in consecutive episodes (`episode_index` [T] says which
     episode each row is of): G_t = r_t + gamma * G_{t+1} within an episode, G = r at its last row."""
-    if not 0.0 <= gamma < 1.0:
-        raise ValueError(f"gamma must be in [0, 1), got {gamma}")
+    _check_gamma(gamma)
     reward = reward.reshape(-1).to(torch.float64).numpy()
-    ends = np.append(episode_index.reshape(-1).numpy()[1:] != episode_index.reshape(-1).numpy()[:-1], True)
+    episode = episode_index.reshape(-1).numpy()
+    ends = np.append(episode[1:] != episode[:-1], True)  # each row that is its episode's last
     out = np.empty_like(reward)
     following = 0.0
     for t in range(len(reward) - 1, -1, -1):  # one pass backwards over plain floats
@@ -51,8 +56,7 @@ class EpisodeQueue:
     episode ends (see the module doc)."""
 
     def __init__(self, reward_key: str, gamma: float):
-        if not 0.0 <= gamma < 1.0:
-            raise ValueError(f"gamma must be in [0, 1), got {gamma}")
+        _check_gamma(gamma)  # at construction, not at the first episode's end
         self.reward_key, self.gamma = reward_key, gamma
         self._episode: list[TensorDict] = []
 
