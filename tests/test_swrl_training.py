@@ -126,6 +126,21 @@ def test_resume_continues_the_run(tmp_path):
         _trainer(tmp_path, steps=50).train()
 
 
+def test_a_resumed_run_may_grow_its_buffer_but_not_drop_saved_rows(tmp_path):
+    first = _trainer(tmp_path, steps=30)
+    first.train()
+    assert first.buffers["sk"].storage.max_size == 30  # by default the buffer holds every online step
+    saved = first.buffers["sk"][:30][schema.TD_OBS]
+    with pytest.raises(ValueError, match="holds 30 'sk' replay rows.*--buffer-size 30 or more"):
+        _trainer(tmp_path, steps=45, buffer_size=20, resume=True).train()
+    t = _trainer(tmp_path, steps=45, buffer_size=45, resume=True)
+    t.train()
+    # the 30 saved rows come back, oldest first, and the 15 new ones follow them in the larger ring
+    assert len(t.buffers["sk"]) == 45 and t.buffers["sk"].storage.max_size == 45
+    rows = t.buffers["sk"][:45][schema.TD_OBS]
+    assert torch.equal(rows[:30], saved) and torch.equal(rows[30:], torch.as_tensor(np.stack(t.env.obs)))
+
+
 def test_vanilla_one_policy_on_the_summed_reward_and_the_force_bins(tmp_path):
     t = _trainer(tmp_path, "vanilla", steps=30, learning_starts=10)
     t.train()

@@ -63,10 +63,9 @@ DESIGNS = {
 def _measure(steps: int, parallel: bool, **run) -> tuple[dict, object]:
     with tempfile.TemporaryDirectory() as tmp:
         config = SwRLConfig(
-            # the valve default: the shipped Manual data, 1:1; the online buffer just holds the run: the
-            # 200k default would cost learner processes a 1.3 s one-off copy into shared memory, 1.4 ms
-            # a round over this short run and next to nothing over 1e5 steps
-            steps=steps, out=str(Path(tmp) / "run"), buffer_size=steps,
+            # the valve default: the shipped Manual data, 1:1; the online buffer holds just the run (the
+            # default; 200k rows would cost learner processes a 1.3 s one-off copy into shared memory)
+            steps=steps, out=str(Path(tmp) / "run"),
             learning_starts=256, checkpoint_every=10 * steps, device="cpu", quiet=True, parallel_learners=parallel,
             **run,
         )

@@ -158,6 +158,21 @@ def load_replay(directory: str | Path, name: str) -> TensorDict | None:
     return TensorDict(flat, batch_size=[n]).unflatten_keys(".")
 
 
+def refill_replay(buffer, directory: str | Path, name: str) -> None:
+    """Put the rows saved under `name` back into an empty `buffer`, oldest first. A resumed run may
+    give its buffer more room (a longer run keeps every step), never less than the rows saved: the
+    ring would drop the oldest ones without a word."""
+    rows = load_replay(directory, name)
+    if rows is None:
+        return
+    if len(rows) > buffer.storage.max_size:
+        raise ValueError(
+            f"checkpoint {checkpoint_dir(directory)} holds {len(rows)} {name!r} replay rows, more than the "
+            f"buffer's {buffer.storage.max_size}: resume with --buffer-size {len(rows)} or more"
+        )
+    buffer.extend(rows)
+
+
 def config_differences(saved: dict, current: dict, ignore: Iterable[str] = ()) -> list[str]:
     """'field: saved -> current' for every differing field (nested dicts as 'a.b')."""
     ignore = set(ignore)

@@ -35,8 +35,9 @@ from swrl_rlpd.learners.tqc import TQCConfig
 # Small networks gain nothing from more threads, and on a busy machine OpenMP's spinning threads
 # make an update 10-40x slower (measured: 2.8 ms with 1 thread, 104 ms with 2 on 2 shared cores).
 THREADS_HELP = "torch CPU threads (1 is fastest for small nets and on shared machines)"
-# run-config fields every resumed run may change (each trainer adds its own)
-RESUMABLE_RUN_FIELDS = ("steps", "out", "checkpoint_every", "resume", "device", "quiet")
+# run-config fields every resumed run may change (each trainer adds its own); the buffer may grow
+# (checkpoint.refill_replay refuses one too small for the rows saved)
+RESUMABLE_RUN_FIELDS = ("steps", "out", "checkpoint_every", "resume", "device", "quiet", "buffer_size")
 
 
 def resolve_device(name: str) -> torch.device:

@@ -69,7 +69,7 @@ from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import (
     CONFIG,
     load_checkpoint,
-    load_replay,
+    refill_replay,
     replay_rows,
     save_checkpoint,
 )
@@ -188,7 +188,10 @@ class SwRLConfig:
                                          "default from the preset, else 0.1); its checkpoints are evaluated with it"}
     )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
-    buffer_size: int = 200_000
+    buffer_size: Optional[int] = dataclasses.field(
+        default=None, metadata={"help": "online rows per policy (default: --steps, so every online step stays, as in "
+                                         "RLPD and the paper: 1e6 rows for 1e6 steps); a resumed run may raise it"},
+    )
     checkpoint_every: int = 10_000
     seed: int = 0
     device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
@@ -253,6 +256,8 @@ class SwRLTrainer:
             raise ValueError("update_every and updates_per_round must be >= 1")
         if run.learner_backend not in LEARNER_BACKENDS:
             raise ValueError(f"--learner-backend must be one of {', '.join(LEARNER_BACKENDS)}, got {run.learner_backend!r}")
+        if run.buffer_size is None:
+            run = self.run = dataclasses.replace(run, buffer_size=run.steps)
         for name in ("steps", "buffer_size", "checkpoint_every", "torch_threads"):
             if getattr(run, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
@@ -519,9 +524,7 @@ class SwRLTrainer:
         for n, a in self.agents.items():
             a.load_state_dict({k[len(n) + 1:]: v for k, v in weights.items() if k.startswith(n + ".")})
             a.load_optimizer_state_dict(state["optimizers"][n])
-            rows = load_replay(self.out / "checkpoint", n)
-            if rows is not None:
-                self.buffers[n].extend(rows)
+            refill_replay(self.buffers[n], self.out / "checkpoint", n)
         self.step, self.episode = state["step"], state["episode"]
         self.updates = dict(state["updates"])
         self.timing = dict(state["timing"])

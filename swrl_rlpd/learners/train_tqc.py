@@ -26,7 +26,7 @@ from swrl_rlpd.datasets.replay import MixedReplay, online_buffer
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import (
     load_checkpoint,
-    load_replay,
+    refill_replay,
     replay_rows,
     save_checkpoint,
 )
@@ -122,9 +122,7 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
         step, episode, elapsed = state["step"], state["episode"], state["time_s"]
         torch.set_rng_state(state["torch_rng"])
         env.action_space.np_random.bit_generator.state = state["action_space_rng"]
-        rows = load_replay(ckpt_dir, "online")
-        if rows is not None:
-            buffer.extend(rows)
+        refill_replay(buffer, ckpt_dir, "online")
     out.mkdir(parents=True, exist_ok=True)
     save_config(run, out / "run_config.json")
     save_config(agent_config, out / "agent_config.json")
