@@ -105,6 +105,16 @@ def test_online_buffer_memmap_above_threshold(tmp_path):
         replay.online_buffer(0)
 
 
+def test_a_memmap_buffer_opens_over_the_files_of_a_run_before_it(tmp_path):
+    # a resumed run builds its buffer again in the same scratch folder, then refills it from the
+    # checkpoint; the files the interrupted process left there are stale and must not block it
+    first = replay.online_buffer(100, memmap_above=50, scratch_dir=tmp_path / "scratch")
+    first.extend(TensorDict({schema.TD_OBS: torch.zeros(4, 3)}, batch_size=[4]))
+    again = replay.online_buffer(100, memmap_above=50, scratch_dir=tmp_path / "scratch")
+    again.extend(TensorDict({schema.TD_OBS: torch.ones(2, 3)}, batch_size=[2]))
+    assert len(again) == 2 and torch.equal(again[:2][schema.TD_OBS], torch.ones(2, 3))
+
+
 def test_mixed_sampler_flags_offline_rows_and_keeps_the_ratio_per_chunk(dataset, env, tmp_path):
     offline = replay.offline_buffer([dataset], env.observation_space, env.action_space)
     online = replay.online_buffer(1000)

@@ -18,6 +18,7 @@ the env left-pads the window with frame 0, and it costs a gather of B x 10 rows 
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import Iterable
 
@@ -44,6 +45,10 @@ def online_buffer(
     if capacity < 1:
         raise ValueError(f"replay capacity must be >= 1, got {capacity}")
     if capacity > memmap_above:
+        if scratch_dir is not None:
+            # files an earlier process of this run left: stale, since a resumed run refills its
+            # buffer from the checkpoint, and torchrl refuses to create a memmap over them
+            shutil.rmtree(scratch_dir, ignore_errors=True)
         storage = LazyMemmapStorage(capacity, scratch_dir=scratch_dir, device=device)
     else:
         storage = LazyTensorStorage(capacity, device=device)
