@@ -6,7 +6,8 @@ grasp, nothing welded), then switch to the hybrid selection of the object's deco
 step(action): one 100 Hz policy step = 10 controller ticks. The S_K action changes the force
 magnitude F <- min(F_max, max(0, F + dF * force_scale)), applied along the joint's direction of
 motion; the S_R action is an acceleration in S_R (scaled, integrated by the planner on top of the
-geometric reference). Observation, reward and info as ARCHITECTURE.md "Env".
+geometric reference), or with `EnvConfig.sr_action = "target"` a pose target that the planner's PD
+loop turns into that acceleration. Observation, reward and info as ARCHITECTURE.md "Env".
 """
 
 from __future__ import annotations
@@ -75,6 +76,12 @@ class EnvConfig:
     max_trans_offset: float = 0.1  # m, clamp on the accumulated S_R translation
     max_rot_rate: float = 1.5  # rad/s
     max_trans_rate: float = 0.25  # m/s
+    # What the S_R action means: "acceleration" (the paper) or "target", the S_R pose as a fraction of
+    # the offset clamp, reached by the planner's PD loop (a named task variant: a held action is a held
+    # tilt, so exploring and valuing a posture need not pass through a double integration). Either way
+    # R_SR's k1 term is on the change of the applied acceleration, and an action of 0 from the grasp
+    # pose holds it, so the Manual demonstrations are the same episodes in both.
+    sr_action: str = "acceleration"
     # motion gains on the Lambda-weighted error: the authors' Kp 400, Kd 40, which every shipped
     # result ran with (ControllerConfig's stiffer default is the stand-alone controller's)
     kp: float = 400.0
@@ -121,6 +128,9 @@ def _controller_class(name: str):
     raise ValueError(f"EnvConfig.controller must be 'cpp' or 'numpy', got {name!r}")
 
 
+SR_ACTIONS = ("acceleration", "target")
+
+
 class ArticulatedEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
 
@@ -132,6 +142,9 @@ class ArticulatedEnv(gym.Env):
             raise ValueError("EnvConfig needs at least one force delta and policy_ticks >= 1")
         if config.sr_alive not in SR_ALIVE_MODES:
             raise ValueError(f"EnvConfig.sr_alive must be one of {', '.join(SR_ALIVE_MODES)}, got {config.sr_alive!r}")
+        if config.sr_action not in SR_ACTIONS:
+            raise ValueError(f"EnvConfig.sr_action must be one of {', '.join(SR_ACTIONS)}, got {config.sr_action!r}")
+        self._sr_targets = config.sr_action == "target"
         self._controller_cls = _controller_class(config.controller)
         self.decl = get_object(object_name)
         self.object_name = self.decl.name
@@ -267,6 +280,8 @@ class ArticulatedEnv(gym.Env):
         force_index, redundant = self._check_action(action)
         cfg, planner, ctrl = self.config, self.planner, self.controller
         self.force = min(cfg.max_force, max(0.0, self.force + self.force_deltas[force_index] * cfg.force_scale))
+        if self._sr_targets:
+            redundant = planner.accel_toward(planner.targets_from_action(redundant))
         planner.integrate(redundant)
         q = self._qpos.item(self.scene.joint_qpos)
         qdot = self._qvel.item(self.scene.joint_dof)
@@ -345,6 +360,16 @@ class ArticulatedEnv(gym.Env):
                 problem = "finite" if not all(map(math.isfinite, values)) else "in [-1, 1]"
                 raise ValueError(f"action['redundant'] must be {problem}, got {values}")
         return index, values
+
+    def redundant_action_toward(self, pose) -> np.ndarray:
+        """The S_R action that drives the offsets to `pose` (rad or m per S_R component) under this
+        env's `sr_action`: the PD loop's acceleration now, or the pose itself as a target."""
+        planner = self.planner
+        if self._sr_targets:
+            action = [p / c if c > 0 else 0.0 for p, c in zip(pose, planner.offset_limits)]
+        else:
+            action = planner.accel_toward(pose)
+        return np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
 
     # ------------------------------------------------------------------ observation / info
     def _tcp_coordinate(self) -> float:

@@ -19,6 +19,12 @@ from swrl_rlpd.envs.controller.interface import TARGET_SIZE
 from swrl_rlpd.envs.subspaces import ROTATION, Subspaces
 
 
+# The pose loop of `accel_toward` (EnvConfig.sr_action "target", the tilted demonstrator): with the
+# rotations' 1 rad/s^2 scale it reaches 95 % of a 0.3 rad step in about 2.4 s of an 8 s episode
+# without overshoot, and a larger step saturates the acceleration on the way.
+TARGET_BANDWIDTH = 2.0  # rad/s
+
+
 class GeometricPlanner:
     def __init__(
         self,
@@ -54,6 +60,8 @@ class GeometricPlanner:
                     max_rot_rate if rot else max_trans_rate,
                 )
             )
+        self._accel_scales = [rot_accel_scale if c[0] else trans_accel_scale for c in self._components]
+        self.offset_limits = [c[3] for c in self._components]
         self.offset = [0.0] * len(self._components)
         self.rate = [0.0] * len(self._components)
         # the same offsets and rates per {O} axis (zero where the axis is not in S_R), kept by
@@ -70,6 +78,23 @@ class GeometricPlanner:
         self.pos, self.quat, self.vel, self.wrench = (
             self.target[0:3], self.target[3:7], self.target[7:13], self.target[13:19],
         )
+
+    def accel_toward(self, targets) -> list[float]:
+        """The S_R accelerations in [-1, 1] that drive each offset to `targets` (rad or m, clamped
+        to the offset limits): a PD loop critically damped at TARGET_BANDWIDTH rad/s, in physical
+        units and divided by each component's acceleration scale, so a rotation and a translation
+        settle alike. One step of it, fed to `integrate`."""
+        out = []
+        gain, damping = TARGET_BANDWIDTH**2, 2.0 * TARGET_BANDWIDTH
+        for k, (_, _, _, max_offset, _) in enumerate(self._components):
+            target = min(max_offset, max(-max_offset, float(targets[k])))
+            accel = (gain * (target - self.offset[k]) - damping * self.rate[k]) / self._accel_scales[k]
+            out.append(min(1.0, max(-1.0, accel)))
+        return out
+
+    def targets_from_action(self, action) -> list[float]:
+        """S_R pose targets for an action in [-1, 1]: each component's fraction of its offset clamp."""
+        return [float(a) * component[3] for a, component in zip(action, self._components)]
 
     def integrate(self, accel) -> None:
         """Advance the S_R offsets by one policy step under accelerations `accel` in [-1, 1]."""

@@ -185,6 +185,8 @@ def config_differences(saved: dict, current: dict, ignore: Iterable[str] = ()) -
             if name in ignore:
                 continue
             x, y = a.get(key, "<absent>"), b.get(key, "<absent>")
+            if x == "<absent>" and y is None:
+                continue  # a field added after the checkpoint, left at its default (None: the preset's)
             if isinstance(x, dict) and isinstance(y, dict):
                 walk(x, y, name + ".")
             elif x != y:

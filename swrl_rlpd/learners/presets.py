@@ -44,6 +44,10 @@
 - `cpu-dagger-nocut-mid-tilted`: `cpu-dagger-nocut-mid` mixing in the exploratory demonstrations
   `datasets/<object>_tilted` (the no-cut rule, each episode at its own S_R tilt) instead of Manual's.
   `cpu-dagger-nocut-mid-tilted-qfilter` the same with the S_R cloning Q-filtered.
+- `cpu-dagger-nocut-mid-target`: `cpu-dagger-nocut-mid` with the S_R action a pose target, a
+  fraction of the offset clamp reached by the planner's PD loop (a task variant,
+  `EnvConfig.sr_action = "target"`), instead of an acceleration; `cpu-dagger-nocut-mid-target-pink`
+  the same with pink acting noise for the S_R policy.
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -274,6 +278,25 @@ PRESETS["cpu-dagger-nocut-mid-utd2"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "agent": {**PRESETS["cpu-dagger-nocut-mid"]["agent"], "utd": 2},
 }
+# The named task variant in which the S_R action is a pose target (issue: the force policy): the
+# paper's S_R action is an acceleration, integrated twice into the tilt, so a tilt is a sequence of
+# actions, its exploration noise averages out and the critic must credit one step of a long push.
+# The probes of results/handwheel_cpu_dagger_nocut_wide_100k/ held each posture with a PD loop, and
+# held postures are what paid (+16.4 % for one fixed tilt, +15.0 % taken only near a limit). Here the
+# action is that held posture: a fraction of the 0.3 rad clamp, reached by the planner's PD loop
+# (`EnvConfig.sr_action = "target"`), so one action is one tilt and the cloning toward 0 is the
+# cloning toward the grasp pose, as before. The Manual demonstrations are the same episodes.
+PRESETS["cpu-dagger-nocut-mid-target"] = {
+    **PRESETS["cpu-dagger-nocut-mid"], "env": {**PRESETS["cpu-dagger-nocut-mid"]["env"], "sr_action": "target"},
+}
+# The same with pink acting noise for the S_R policy: on a pose target, white noise is filtered out by
+# the PD loop (the pose follows the mean), whereas pink noise holds a tilt for a while, which is the
+# probes' experiment done on-policy.
+PRESETS["cpu-dagger-nocut-mid-target-pink"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"]["sr"], "noise_beta": 1.0}},
+}
 
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
@@ -322,8 +345,10 @@ def sr_alive_for(run) -> str:
 
 def env_settings_for(run) -> dict:
     """The `EnvConfig` fields a run trains with: the preset's `env`, then the run's
-    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`); the rest stay the defaults."""
+    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`, `sr_action`); the rest stay the defaults."""
     out = {"sr_alive": sr_alive_for(run), **PRESETS[run.preset].get("env", {})}
+    if getattr(run, "sr_action", None) is not None:
+        out["sr_action"] = run.sr_action
     for field in ("max_rot_offset", "max_trans_offset"):
         value = getattr(run, f"sr_{field}", None)
         if value is not None:

@@ -187,6 +187,11 @@ class SwRLConfig:
         default=None, metadata={"help": "m, clamp on the accumulated S_R translation (EnvConfig.max_trans_offset; "
                                          "default from the preset, else 0.1); its checkpoints are evaluated with it"}
     )
+    sr_action: Optional[str] = dataclasses.field(
+        default=None, metadata={"help": "what the S_R action means: 'acceleration' (the paper) or 'target' (the S_R pose "
+                                         "as a fraction of the offset clamp, reached by the planner's PD loop; "
+                                         "EnvConfig.sr_action); default from the preset, else 'acceleration'"}
+    )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "online rows per policy (default: --steps, so every online step stays, as in "
@@ -352,6 +357,15 @@ class SwRLTrainer:
                 )
         data = load_many(self.datasets, self.env.observation_space, self.env.action_space)
         nxt, cfg = data["next"], self.env_config
+        if cfg.sr_action == "target":
+            moving = int((data[schema.TD_ACTION_REDUNDANT] != 0).any(-1).sum())
+            if moving:
+                raise ValueError(
+                    f"the S_R actions of {', '.join(map(str, self.datasets))} are accelerations ({moving} rows are not 0), "
+                    "but this run reads S_R actions as pose targets (sr_action 'target'): only demonstrations that "
+                    "hold the grasp pose (datasets/<object>_manual) mean the same in both; use those, or "
+                    "--sr-action acceleration"
+                )
         nxt[schema.TD_REWARD_SR] = relabel_alive(
             nxt[schema.TD_REWARD_SR], nxt[schema.TD_REWARD_SK], nxt[schema.TD_OBJECT_JOINT_VEL],
             self.env.unwrapped.velocity_band, cfg.sr_alive, cfg.terminal_reward,

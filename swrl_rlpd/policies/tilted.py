@@ -3,8 +3,8 @@
 The Manual demonstrations hold S_R at the grasp pose, so their rows show the S_R critic one action
 in every state and nothing of what another would have done (deterministic demonstrations give no
 counterfactuals). This demonstrator draws one tilt per episode, uniform within +-`max_tilt` rad on
-each S_R rotation (translations stay at 0), and drives the offsets there with a critically damped
-PD loop on the S_R accelerations. The force is the band rule, by default without its near-limit cut
+each S_R rotation (translations stay at 0), and drives the offsets there with the planner's
+critically damped PD loop (`ArticulatedEnv.redundant_action_toward`). The force is the band rule, by default without its near-limit cut
 (the labels `cpu-dagger-nocut` clones the S_K policy toward), so that each episode shows how far
 its tilt lets that force turn the object before an arm joint limit ends it.
 
@@ -18,12 +18,6 @@ import numpy as np
 
 from swrl_rlpd.envs.subspaces import ROTATION
 from swrl_rlpd.policies.manual import ManualPolicy
-
-# PD gains on the offset error and its rate, in units of the [-1, 1] S_R action: with the env's
-# accelerations scaled by 1 rad/s^2 this is critically damped at 2 rad/s, so the pose reaches 95 %
-# of its tilt in about 2.4 s of an 8 s episode, without overshoot.
-TILT_GAIN, TILT_DAMPING = 4.0, 4.0
-
 
 class TiltedDemonstrator(ManualPolicy):
     """`TiltedDemonstrator(env, max_tilt).act(obs)`: reset() after each env reset draws the tilt."""
@@ -42,8 +36,5 @@ class TiltedDemonstrator(ManualPolicy):
 
     def act(self, obs: np.ndarray) -> dict:
         action = super().act(obs)
-        planner = self.base.planner  # built at each reset
-        offset, rate = np.asarray(planner.offset), np.asarray(planner.rate)
-        pd = TILT_GAIN * (self.tilt - offset) - TILT_DAMPING * rate
-        action["redundant"] = np.clip(pd, -1.0, 1.0).astype(np.float32)
+        action["redundant"] = self.base.redundant_action_toward(self.tilt)
         return action
