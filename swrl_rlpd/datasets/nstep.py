@@ -13,6 +13,11 @@ sum is taken along the behaviour's own actions, without an off-policy correction
 - `NStepQueue`: the same, one env step at a time (the online buffers): `push` returns the
   transitions that are complete, and none of an episode in progress is stored before its k steps
   are known. A checkpoint holds the stored ones; the episode in progress restarts on resume.
+
+With an action held for k steps (`TQCConfig.action_repeat`) the same sum is one decision's
+transition, and along a held action it needs no off-policy correction: `held_action_transitions`
+keeps the offline rows whose action stays the same for their k steps (each a decision the
+demonstrator could have taken), `HeldActionQueue` stores one transition per decision online.
 """
 
 from __future__ import annotations
@@ -86,3 +91,44 @@ class NStepQueue:
     def __len__(self) -> int:
         """Steps held: those of the episode in progress whose k steps are not all known yet."""
         return len(self._episode)
+
+
+def held_action_transitions(td: TensorDict, episode_index: torch.Tensor, reward_key: str, action_key: str,
+                            gamma: float, k: int) -> TensorDict:
+    """The k-step transitions of whole episodes [T] (as `n_step_transitions`) whose action is the
+    same on each of their k steps (fewer where the episode ends): the rows one decision held for k
+    steps explains."""
+    out = n_step_transitions(td, episode_index, reward_key, gamma, k)
+    t = len(td)
+    if t == 0 or k == 1:
+        return out
+    rows, episode = torch.arange(t), episode_index.reshape(-1)
+    action = td[action_key].reshape(t, -1)
+    held = torch.ones(t, dtype=torch.bool)
+    for i in range(1, k):
+        ahead = (rows + i).clamp(max=t - 1)
+        same_episode = (episode[ahead] == episode) & (rows + i < t)
+        held &= ~same_episode | (action[ahead] == action).all(-1)
+    return out[held]
+
+
+class HeldActionQueue:
+    """One transition per decision of a policy that holds its action for k env steps: `push` each
+    env step's transition (the first of an episode is a decision); at every k-th step, and at the
+    episode's end, it returns the decision's k-step transition (see the module doc)."""
+
+    def __init__(self, reward_key: str, gamma: float, k: int):
+        _check(k, gamma)
+        self.reward_key, self.gamma, self.k = reward_key, gamma, k
+        self._steps: list[TensorDict] = []  # the steps of the decision in progress
+
+    def push(self, td: TensorDict, episode_over: bool) -> list[TensorDict]:
+        self._steps.append(td)
+        if not episode_over and len(self._steps) < self.k:
+            return []
+        rows = torch.stack(self._steps)
+        self._steps = []
+        return [n_step_transitions(rows, torch.zeros(len(rows), dtype=torch.long), self.reward_key, self.gamma, self.k)[0]]
+
+    def __len__(self) -> int:
+        return len(self._steps)

@@ -27,7 +27,7 @@ from tensordict import TensorDict
 
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.mc_returns import EpisodeQueue, with_mc_returns
-from swrl_rlpd.datasets.nstep import NStepQueue, n_step_transitions
+from swrl_rlpd.datasets.nstep import HeldActionQueue, NStepQueue, held_action_transitions, n_step_transitions
 from swrl_rlpd.interrupts import signals_deferred, terminate_as_interrupt
 from swrl_rlpd.learners.checkpoint import checkpoint_dir
 from swrl_rlpd.learners.tqc import TQCConfig
@@ -80,9 +80,12 @@ def transition(obs, next_obs, actions: dict[str, torch.Tensor], rewards: dict[st
     return TensorDict({schema.TD_OBS: as_obs(obs), **actions, "next": nxt}, batch_size=[])
 
 
-def target_queue(config: TQCConfig) -> NStepQueue | EpisodeQueue | None:
+def target_queue(config: TQCConfig) -> NStepQueue | HeldActionQueue | EpisodeQueue | None:
     """The queue an online transition passes through before it is stored, for a policy whose
-    targets look past its step (n_step > 1, mc_bound); None where the step is stored as it comes."""
+    targets look past its step (n_step > 1, action_repeat > 1, mc_bound); None where the step is
+    stored as it comes."""
+    if config.action_repeat > 1:
+        return HeldActionQueue(config.reward_key, config.gamma, config.action_repeat)
     if config.n_step > 1:
         return NStepQueue(config.reward_key, config.gamma, config.n_step)
     if config.mc_bound:
@@ -92,6 +95,9 @@ def target_queue(config: TQCConfig) -> NStepQueue | EpisodeQueue | None:
 
 def offline_targets(data: TensorDict, episode_index: torch.Tensor, config: TQCConfig) -> TensorDict:
     """Offline transitions [T] (whole episodes in order) as `target_queue` would store them."""
+    if config.action_repeat > 1:
+        return held_action_transitions(data, episode_index, config.reward_key, config.action_key,
+                                       config.gamma, config.action_repeat)
     if config.n_step > 1:
         return n_step_transitions(data, episode_index, config.reward_key, config.gamma, config.n_step)
     if config.mc_bound:

@@ -47,7 +47,10 @@
 - `cpu-dagger-nocut-mid-target`: `cpu-dagger-nocut-mid` with the S_R action a pose target, a
   fraction of the offset clamp reached by the planner's PD loop (a task variant,
   `EnvConfig.sr_action = "target"`), instead of an acceleration; `cpu-dagger-nocut-mid-target-pink`
-  the same with pink acting noise for the S_R policy.
+  the same with pink acting noise for the S_R policy; `cpu-dagger-nocut-mid-target-free` without
+  the S_R actor's behaviour cloning.
+- `cpu-dagger-nocut-mid-sr10hz`: `cpu-dagger-nocut-mid` with the S_R policy deciding every 10 env
+  steps (10 Hz) and holding its acceleration in between (`action_repeat` 10; 10-step transitions).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -297,10 +300,33 @@ PRESETS["cpu-dagger-nocut-mid-target-pink"] = {
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"]["sr"], "noise_beta": 1.0}},
 }
+# The named learner variant in which the S_R policy decides at 10 Hz (issue: the force policy): both
+# policies act at 100 Hz in the paper, which the force needs (its band is held step by step), but an
+# S_R decision then lasts 10 ms (a rate change of at most 0.01 rad/s, which the next decisions may
+# undo), so the S_R critic must tell tilts apart by what one such step changes, with one-step backups
+# that carry a joint-limit ending hundreds of steps ahead back one step at a time. Here the S_R
+# policy decides every 10 env steps and holds its acceleration in between (TQCConfig.action_repeat):
+# one decision lasts 0.1 s, each stored S_R transition sums its 10 rewards and
+# bootstraps 0.99^10 ahead (the same discount per second; along a held action a k-step target needs
+# no off-policy correction, unlike `-n3`'s), and the Manual demonstrations, whose S_R action is 0
+# throughout, are held actions at every row. The S_K policy still decides every step.
+PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
+    **PRESETS["cpu-dagger-nocut-mid"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "action_repeat": 10}},
+}
+# The same without the S_R actor's cloning toward the grasp pose (as `-free` is to `-mid`): with the
+# pose as the action, the actor's choice of tilt is its critic's alone.
+PRESETS["cpu-dagger-nocut-mid-target-free"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"]["sr"], "bc_weight": 0.0}},
+}
 
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
-POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter", "mc_bound")
+POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter", "mc_bound",
+                 "action_repeat")
 
 
 def policy_overrides(run) -> dict[str, dict]:
@@ -315,7 +341,9 @@ def policy_overrides(run) -> dict[str, dict]:
             value = getattr(run, f"{name}_{field}", None)
             if value is not None:
                 out.setdefault(name, {})[field] = value
-    vanilla_fields = {**out.get("sr", {}), **({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})}
+    # not action_repeat: the vanilla action carries the force too, which acts every step
+    vanilla_fields = {k: v for k, v in out.get("sr", {}).items() if k != "action_repeat"}
+    vanilla_fields.update({"bc_weight": out["sk"]["bc_weight"]} if "bc_weight" in out.get("sk", {}) else {})
     if getattr(run, "vanilla_bc_rows", None) is not None:
         vanilla_fields["bc_rows"] = run.vanilla_bc_rows
     if vanilla_fields:

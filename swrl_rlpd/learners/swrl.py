@@ -159,6 +159,10 @@ class SwRLConfig:
         default=None, metadata={"help": "lift the S_R critic's targets to at least each row's Monte-Carlo return "
                                          "(MCAC; datasets/mc_returns.py; default from the preset)"}
     )
+    sr_action_repeat: Optional[int] = dataclasses.field(
+        default=None, metadata={"help": "the S_R policy decides every k env steps and holds its action in between "
+                                         "(k-step transitions; TQCConfig.action_repeat; default from the preset, else 1)"}
+    )
     sr_noise_beta: Optional[float] = dataclasses.field(
         default=None, metadata={"help": "temporal colour of the S_R policy's acting noise, power ~ 1/f^beta "
                                          "(0 white, TQC's; 1 pink; default from the preset, else 0)"}
@@ -640,7 +644,9 @@ class SwRLTrainer:
             ret_sk += float(info["reward_sk"])
             ret_sr += float(info["reward_sr"])
             length += 1
-            stored = min(len(b) for b in self.buffers.values())  # n-step buffers fill n - 1 steps late
+            # env steps in every buffer: n-step buffers fill n - 1 steps late, one of held actions
+            # (action_repeat k) holds a row per k steps
+            stored = min(len(self.buffers[n]) * self.agents[n].config.action_repeat for n in self.names)
             if stored >= max(run.learning_starts, 1) and self.step % self.update_every == 0:
                 if run.act_while_learning:  # the next update_every steps run during this round
                     losses = self.finish_round() or losses

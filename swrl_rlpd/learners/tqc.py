@@ -72,6 +72,11 @@ class TQCConfig:
         default=False, metadata={"help": "lift the target atoms to at least the row's Monte-Carlo return-to-go "
                                          "(MCAC, Wilcox et al. 2022; datasets/mc_returns.py; 1-step targets only)"}
     )
+    action_repeat: int = dataclasses.field(
+        default=1, metadata={"help": "continuous actor: decide every k env steps and hold the action in between; each "
+                                     "stored transition is one decision, its k rewards summed and bootstrapped gamma^k "
+                                     "ahead (datasets/nstep.py; 1: a decision every step)"}
+    )
     tau: float = dataclasses.field(default=0.005, metadata={"help": "polyak rate of the target critic"})
     lr: float = dataclasses.field(default=3e-4, metadata={"help": "Adam lr of actor, critic and temperature"})
     batch_size: int = 256
@@ -217,7 +222,7 @@ class _TQCBase(nn.Module):
         c = self.config
         reward = td["next", c.reward_key].reshape(-1, 1)
         not_done = 1.0 - td["next", schema.TD_TERMINATED].reshape(-1, 1).to(reward.dtype)
-        discount = td["next", schema.TD_DISCOUNT].reshape(-1, 1) if c.n_step > 1 else c.gamma
+        discount = td["next", schema.TD_DISCOUNT].reshape(-1, 1) if c.n_step > 1 or c.action_repeat > 1 else c.gamma
         return td[c.obs_key], td[c.action_key], reward, discount * not_done, td["next", c.obs_key]
 
     def update_target(self) -> None:
@@ -399,6 +404,11 @@ class TQCAgent:
         if config.bc_q_filter and config.bc_rows != "offline":
             raise ValueError("bc_q_filter compares the critic's value of the demonstrated action with the actor's: "
                              f"it needs bc_rows='offline', got {config.bc_rows!r}")
+        if config.action_repeat < 1:
+            raise ValueError(f"action_repeat must be >= 1, got {config.action_repeat} (--sr-action-repeat)")
+        if config.action_repeat > 1 and (config.n_step > 1 or config.mc_bound):
+            raise ValueError("action_repeat already sums each held action's rewards (a k-step target): it cannot be "
+                             f"combined with n_step={config.n_step} or mc_bound={config.mc_bound}")
         if config.mc_bound and config.n_step > 1:
             raise ValueError(f"mc_bound lower-bounds 1-step targets; it cannot be combined with n_step={config.n_step}")
         if config.drop_per_critic >= config.n_quantiles:
@@ -407,6 +417,8 @@ class TQCAgent:
             )
         self.config, self.device = config, torch.device(device)
         self.discrete = isinstance(action_space, gym.spaces.Discrete)
+        if self.discrete and config.action_repeat > 1:
+            raise ValueError(f"action_repeat holds a continuous action; the discrete policy decides every step (got {config.action_repeat})")
         if not self.discrete and not isinstance(action_space, gym.spaces.Box):
             raise ValueError(f"TQCAgent handles Box or Discrete action spaces, got {action_space}")
         if not isinstance(observation_space, gym.spaces.Box):
@@ -446,6 +458,7 @@ class TQCAgent:
         }
         self._acting_actor: nn.Module | None = None  # act_with_snapshot
         self._noise: NoiseStream | None = None  # coloured acting noise (noise_beta > 0), per episode
+        self._held, self._held_for = None, 0  # action_repeat: the last decision and the steps it has acted
 
     def fit_obs_norm(self, frames: torch.Tensor) -> None:
         """Fit the input statistics of every network (actor, critic, target) on `frames`
@@ -466,7 +479,8 @@ class TQCAgent:
 
     def start_episode(self, max_steps: int) -> None:
         """A new episode of at most `max_steps` steps: coloured acting noise starts a new sequence
-        of that length (white noise needs nothing)."""
+        of that length (white noise needs nothing), and a held action (action_repeat) ends."""
+        self._held, self._held_for = None, 0
         if self.config.noise_beta > 0 and not self.discrete:
             self._noise = NoiseStream(self.config.noise_beta, len(self.low), max_steps)
 
@@ -479,6 +493,10 @@ class TQCAgent:
             if deterministic:
                 return int(logits.argmax())
             return int(torch.multinomial(torch.softmax(logits, -1), 1))
+        repeat = self.config.action_repeat
+        if repeat > 1 and self._held is not None and self._held_for < repeat:
+            self._held_for += 1  # between decisions: the last one's action
+            return self._held.copy()
         if deterministic:
             a = actor.deterministic(x)
         elif self.config.noise_beta > 0:
@@ -489,8 +507,10 @@ class TQCAgent:
         else:
             a = actor.sample(x)[0]
         a = a[0].cpu()
-        env_action = self.low + (a + 1.0) * 0.5 * (self.high - self.low)
-        return env_action.numpy().reshape(self.action_space.shape)
+        env_action = (self.low + (a + 1.0) * 0.5 * (self.high - self.low)).numpy().reshape(self.action_space.shape)
+        if repeat > 1:
+            self._held, self._held_for = env_action.copy(), 1
+        return env_action
 
     def action_to_policy(self, env_action) -> torch.Tensor:
         """An env action as the learner stores it: the index, or the box mapped to [-1, 1]."""

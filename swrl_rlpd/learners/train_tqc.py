@@ -88,6 +88,9 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
     for name in ("steps", "buffer_size", "checkpoint_every", "threads"):
         if getattr(run, name) < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(run, name)}")
+    if agent_config.action_repeat > 1:
+        raise ValueError("--action-repeat is a setting of the SwRL S_R policy (train swrl --sr-action-repeat); "
+                         "train tqc decides every env step: leave it at 1")
     out = Path(run.out)
     ckpt_dir = out / "checkpoint"
     check_run_folder(out, run.resume)
