@@ -47,8 +47,7 @@
 - `cpu-dagger-nocut-mid-target`: `cpu-dagger-nocut-mid` with the S_R action a pose target, a
   fraction of the offset clamp reached by the planner's PD loop (a task variant,
   `EnvConfig.sr_action = "target"`), instead of an acceleration; `cpu-dagger-nocut-mid-target-pink`
-  the same with pink acting noise for the S_R policy; `cpu-dagger-nocut-mid-target-free` without
-  the S_R actor's behaviour cloning.
+  the same with pink acting noise for the S_R policy.
 - `cpu-dagger-nocut-mid-sr10hz`: `cpu-dagger-nocut-mid` with the S_R policy deciding every 10 env
   steps (10 Hz) and holding its acceleration in between (`action_repeat` 10; 10-step transitions).
 
@@ -314,13 +313,6 @@ PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "action_repeat": 10}},
-}
-# The same without the S_R actor's cloning toward the grasp pose (as `-free` is to `-mid`): with the
-# pose as the action, the actor's choice of tilt is its critic's alone.
-PRESETS["cpu-dagger-nocut-mid-target-free"] = {
-    **PRESETS["cpu-dagger-nocut-mid-target"],
-    "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
-                 "sr": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"]["sr"], "bc_weight": 0.0}},
 }
 
 DAGGER_RULES = ("manual", "manual-nocut")
