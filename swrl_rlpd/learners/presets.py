@@ -288,12 +288,14 @@ PRESETS["cpu-dagger-nocut-mid-utd2"] = {
 # action is that held posture: a fraction of the 0.3 rad clamp, reached by the planner's PD loop
 # (`EnvConfig.sr_action = "target"`), so one action is one tilt and the cloning toward 0 is the
 # cloning toward the grasp pose, as before. The Manual demonstrations are the same episodes.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_mid_target_100k/): level, handwheel
+# seed 0 +12.5 %, its S_K half to within 0.1 %; no grasp lost in training; kept as a setting.
 PRESETS["cpu-dagger-nocut-mid-target"] = {
     **PRESETS["cpu-dagger-nocut-mid"], "env": {**PRESETS["cpu-dagger-nocut-mid"]["env"], "sr_action": "target"},
 }
 # The same with pink acting noise for the S_R policy: on a pose target, white noise is filtered out by
 # the PD loop (the pose follows the mean), whereas pink noise holds a tilt for a while, which is the
-# probes' experiment done on-policy.
+# probes' experiment done on-policy. Measured there: +11.4 %, -1.1 +- 1.7 % below its S_K half.
 PRESETS["cpu-dagger-nocut-mid-target-pink"] = {
     **PRESETS["cpu-dagger-nocut-mid-target"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
@@ -309,6 +311,8 @@ PRESETS["cpu-dagger-nocut-mid-target-pink"] = {
 # bootstraps 0.99^10 ahead (the same discount per second; along a held action a k-step target needs
 # no off-policy correction, unlike `-n3`'s), and the Manual demonstrations, whose S_R action is 0
 # throughout, are held actions at every row. The S_K policy still decides every step.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_mid_sr10hz_100k/): worse, handwheel
+# seed 0 +4.3 %, -8.4 +- 3.3 % below its S_K half, 10 grasps lost; kept as a measured setting.
 PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
     **PRESETS["cpu-dagger-nocut-mid"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid"]["policies"],
