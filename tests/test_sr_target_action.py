@@ -99,3 +99,7 @@ def test_a_run_field_added_after_a_checkpoint_matches_at_its_default():
     saved = {"run": {"steps": 10}}
     assert config_differences(saved, {"run": {"steps": 10, "sr_action": None}}) == []
     assert config_differences(saved, {"run": {"steps": 10, "sr_action": "target"}}) == ["run.sr_action: <absent> -> target"]
+    # a TQC field added later matches at the value older runs had, and only there
+    assert config_differences({"agent": {"gamma": 0.99}}, {"agent": {"gamma": 0.99, "action_repeat": 1}}) == []
+    assert config_differences({"agent": {"gamma": 0.99}}, {"agent": {"gamma": 0.99, "action_repeat": 10}}) == [
+        "agent.action_repeat: <absent> -> 10"]

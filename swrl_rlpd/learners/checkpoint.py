@@ -173,8 +173,14 @@ def refill_replay(buffer, directory: str | Path, name: str) -> None:
     buffer.extend(rows)
 
 
+# fields added to the configs after checkpoints were made with them, and the value every run had
+# before (an older checkpoint matches a run that leaves them there)
+ADDED_FIELDS = {"action_repeat": 1}
+
+
 def config_differences(saved: dict, current: dict, ignore: Iterable[str] = ()) -> list[str]:
-    """'field: saved -> current' for every differing field (nested dicts as 'a.b')."""
+    """'field: saved -> current' for every differing field (nested dicts as 'a.b'). A field the
+    saved config lacks matches at None (a run flag left to the preset) or at its ADDED_FIELDS value."""
     ignore = set(ignore)
     saved, current = _jsonable(saved), _jsonable(current)
     out: list[str] = []
@@ -185,8 +191,8 @@ def config_differences(saved: dict, current: dict, ignore: Iterable[str] = ()) -
             if name in ignore:
                 continue
             x, y = a.get(key, "<absent>"), b.get(key, "<absent>")
-            if x == "<absent>" and y is None:
-                continue  # a field added after the checkpoint, left at its default (None: the preset's)
+            if x == "<absent>" and (y is None or (key in ADDED_FIELDS and y == ADDED_FIELDS[key])):
+                continue  # a field added after the checkpoint, left where every older run had it
             if isinstance(x, dict) and isinstance(y, dict):
                 walk(x, y, name + ".")
             elif x != y:
