@@ -94,7 +94,7 @@ class GeometricPlanner:
 
     def targets_from_action(self, action) -> list[float]:
         """S_R pose targets for an action in [-1, 1]: each component's fraction of its offset clamp."""
-        return [float(a) * component[3] for a, component in zip(action, self._components)]
+        return [float(a) * limit for a, limit in zip(action, self.offset_limits)]
 
     def integrate(self, accel) -> None:
         """Advance the S_R offsets by one policy step under accelerations `accel` in [-1, 1]."""

@@ -486,6 +486,10 @@ class TQCAgent:
 
     @torch.no_grad()
     def act(self, obs, deterministic: bool = False):
+        repeat = self.config.action_repeat  # > 1 only for a continuous actor (checked at init)
+        if repeat > 1 and self._held is not None and self._held_for < repeat:
+            self._held_for += 1  # between decisions: the last one's action, no forward pass
+            return self._held.copy()
         x = torch.as_tensor(np.asarray(obs), dtype=torch.float32, device=self.device).unsqueeze(0)
         actor = self.loss.actor if self._acting_actor is None else self._acting_actor
         if self.discrete:
@@ -493,10 +497,6 @@ class TQCAgent:
             if deterministic:
                 return int(logits.argmax())
             return int(torch.multinomial(torch.softmax(logits, -1), 1))
-        repeat = self.config.action_repeat
-        if repeat > 1 and self._held is not None and self._held_for < repeat:
-            self._held_for += 1  # between decisions: the last one's action
-            return self._held.copy()
         if deterministic:
             a = actor.deterministic(x)
         elif self.config.noise_beta > 0:

@@ -4,9 +4,10 @@ The Manual demonstrations hold S_R at the grasp pose, so their rows show the S_R
 in every state and nothing of what another would have done (deterministic demonstrations give no
 counterfactuals). This demonstrator draws one tilt per episode, uniform within +-`max_tilt` rad on
 each S_R rotation (translations stay at 0), and drives the offsets there with the planner's
-critically damped PD loop (`ArticulatedEnv.redundant_action_toward`). The force is the band rule, by default without its near-limit cut
-(the labels `cpu-dagger-nocut` clones the S_K policy toward), so that each episode shows how far
-its tilt lets that force turn the object before an arm joint limit ends it.
+critically damped PD loop (`ArticulatedEnv.redundant_action_toward`). The force is the band rule,
+by default without its near-limit cut (the labels `cpu-dagger-nocut` clones the S_K policy
+toward), so that each episode shows how far its tilt lets that force turn the object before an arm
+joint limit ends it.
 
 The tilt is drawn from the env's own generator right after its reset: the episode seed fixes it,
 and the case, drawn during the reset, is the one the Manual demonstrations of that seed meet.
@@ -18,6 +19,7 @@ import numpy as np
 
 from swrl_rlpd.envs.subspaces import ROTATION
 from swrl_rlpd.policies.manual import ManualPolicy
+
 
 class TiltedDemonstrator(ManualPolicy):
     """`TiltedDemonstrator(env, max_tilt).act(obs)`: reset() after each env reset draws the tilt."""
