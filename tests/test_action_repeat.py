@@ -90,3 +90,32 @@ def test_action_repeat_is_refused_where_it_does_not_apply(tmp_path):
         TQCAgent(gym.spaces.Box(-1, 1, (3,)), gym.spaces.Box(-1, 1, (1,)), TQCConfig(**TINY, action_repeat=2, n_step=3))
     with pytest.raises(ValueError, match="train swrl --sr-action-repeat"):
         train(TrainTQCConfig(env="Pendulum-v1", steps=10, out=str(tmp_path / "t")), TQCConfig(**TINY, action_repeat=2))
+
+
+def test_a_held_pose_target_moves_the_pose_toward_it_and_is_stored_with_its_own_discount(tmp_path):
+    # `cpu-dagger-nocut-mid-target-sr4hz`: a pose target decided every 25 steps, the S_R discount
+    # 0.998 per step, so each stored S_R row bootstraps 0.998^25 ahead
+    preset = "cpu-dagger-nocut-mid-target-sr4hz"
+    config = SwRLConfig(env="swrl_rlpd/HandwheelValve-v0", steps=60, out=str(tmp_path / "run"), preset=preset,
+                        learning_starts=30, update_every=10, updates_per_round=1, quiet=True, seed=3, parallel_learners=False)
+    trainer = SwRLTrainer("swrl", config, agent_config_for(preset, **TINY))
+    assert trainer.env.unwrapped.config.sr_action == "target"
+    summary = trainer.train()
+    assert summary["updates"]["sr"] > 0
+    sr = trainer.buffers["sr"].storage[: len(trainer.buffers["sr"])]
+    assert len(sr) == 2  # decisions at steps 0 and 25; the one at 50 in progress
+    torch.testing.assert_close(sr["next", schema.TD_DISCOUNT].flatten(), torch.full((2,), 0.998**25, dtype=sr["next", schema.TD_DISCOUNT].dtype))
+    # evaluation holds each target 25 steps, and the pose follows it through the PD loop
+    policy = load_policy("swrl", tmp_path / "run", trainer.env, deterministic=False)
+    policy.reset()
+    obs, _ = trainer.env.reset(seed=0)
+    planner = trainer.env.unwrapped.planner
+    actions, offsets = [], []
+    for _ in range(25):
+        actions.append(policy.act(obs))
+        obs, *_ = trainer.env.step(actions[-1])
+        offsets.append(np.array(planner.offset))
+    assert all(np.array_equal(a["redundant"], actions[0]["redundant"]) for a in actions)
+    target = np.array(planner.targets_from_action(actions[0]["redundant"]))
+    error = np.abs(target - offsets[-1])
+    assert (error < np.abs(target)).all() and (np.sign(offsets[-1]) == np.sign(target)).all()

@@ -319,6 +319,24 @@ PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
                  "sr": {**PRESETS["cpu-dagger-nocut-mid"]["policies"]["sr"], "action_repeat": 10}},
 }
 
+# The named variants in which the S_R policy picks a held pose target every 25 or 50 env steps (issue:
+# the force policy): on a pose target one 100 Hz decision moves the pose by a thousandth of its step
+# (the PD loop settles in ~2.4 s), and at 10 Hz by 2 %, so the S_R critic cannot tell one decision
+# from another and the actor follows its cloning toward the grasp pose (`-target`'s result). A
+# decision held 0.25 s (4 Hz) moves 9 % of the way, held 0.5 s (2 Hz) 26 %. The S_R discount is 0.998
+# per env step (5 s, as `-long`), which at these rates is 20 or 10 decisions, not `-long`'s 500
+# backups, so that a joint-limit ending a few seconds ahead reaches the decision that could delay it.
+PRESETS["cpu-dagger-nocut-mid-target-sr4hz"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"]["sr"], "action_repeat": 25, "gamma": 0.998}},
+}
+PRESETS["cpu-dagger-nocut-mid-target-sr2hz"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"]["sr"], "action_repeat": 50}},
+}
+
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter", "mc_bound",
