@@ -50,6 +50,8 @@
   the same with pink acting noise for the S_R policy.
 - `cpu-dagger-nocut-mid-sr10hz`: `cpu-dagger-nocut-mid` with the S_R policy deciding every 10 env
   steps (10 Hz) and holding its acceleration in between (`action_repeat` 10; 10-step transitions).
+- `cpu-dagger-nocut-mid-target-sr4hz`, `-target-sr2hz`: `-target` with the S_R pose target decided
+  every 25 or 50 env steps and the S_R discount 0.998 per env step (`action_repeat`, `gamma`).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
