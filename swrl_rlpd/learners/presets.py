@@ -328,6 +328,9 @@ PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
 # decision held 0.25 s (4 Hz) moves 9 % of the way, held 0.5 s (2 Hz) 26 %. The S_R discount is 0.998
 # per env step (5 s, as `-long`), which at these rates is 20 or 10 decisions, not `-long`'s 500
 # backups, so that a joint-limit ending a few seconds ahead reaches the decision that could delay it.
+# Measured (100k env steps, results/handwheel_cpu_dagger_nocut_mid_target_100k/): `-sr4hz` handwheel
+# seeds 0, 1 +14.7 %, +14.3 %, above their S_K half by +1.9 +- 0.8 % (paired; `-mid` -0.3 +- 1.6);
+# `-sr2hz` seed 0 +15.3 %, +2.8 +- 1.5 % above it. The hold and the discount not measured apart.
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz"] = {
     **PRESETS["cpu-dagger-nocut-mid-target"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
