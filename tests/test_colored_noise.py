@@ -10,7 +10,8 @@ from tiny_agent import TINY
 
 from swrl_rlpd.learners.colored_noise import NoiseStream, colored_noise
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 

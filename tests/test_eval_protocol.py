@@ -15,7 +15,8 @@ from swrl_rlpd.eval import metrics
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, eval_dir, evaluate_method, read_results
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 

@@ -14,7 +14,8 @@ from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.datasets.hdf5 import export_hdf5, import_hdf5
 from swrl_rlpd.datasets.merge import merge_datasets
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.learners.swrl_policy import load_policy
 
 DATASETS = Path(__file__).resolve().parents[1] / "datasets"

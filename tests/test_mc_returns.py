@@ -16,7 +16,8 @@ from swrl_rlpd.datasets.mc_returns import EpisodeQueue, mc_returns, with_mc_retu
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, load_many
 from swrl_rlpd.learners.checkpoint import load_replay
 from swrl_rlpd.learners.presets import agent_config_for, policy_overrides
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 from swrl_rlpd.learners.train_tqc import TrainTQCConfig, train
 

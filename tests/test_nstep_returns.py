@@ -14,7 +14,8 @@ from tiny_agent import TINY
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.nstep import NStepQueue, n_step_transitions
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig, TQCLoss
 from swrl_rlpd.learners.train_tqc import TrainTQCConfig, train
 

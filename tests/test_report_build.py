@@ -12,7 +12,8 @@ from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method
 from swrl_rlpd.eval.paper_table import OBJECT_TITLES, PAPER_TABLE_I
 from swrl_rlpd.eval.report import build_report
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.methods import TABLE_I_NAMES, TITLES
 
 ENV = "swrl_rlpd/HandwheelValve-v0"

@@ -14,7 +14,8 @@ import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.envs.observation import JOINT_VEL_ESTIMATE, Q_NORM
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.policies.manual import ManualPolicy
 
 ENV = "swrl_rlpd/HandwheelValve-v0"

@@ -14,7 +14,8 @@ from swrl_rlpd.datasets import schema
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.rewards import PROGRESS_FRACTION, alive_gate, relabel_alive
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.policies.manual import ManualPolicy
 
 BAND = (0.7, 0.8)

@@ -18,7 +18,8 @@ from swrl_rlpd.envs.subspaces import ROTATION
 from swrl_rlpd.eval.evaluate import PolicySpec, _make_worker, policy_env_kwargs
 from swrl_rlpd.learners.checkpoint import CONFIG
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for, env_settings_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 DEFAULT_CLAMP = EnvConfig().max_rot_offset

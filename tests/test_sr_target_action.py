@@ -12,7 +12,8 @@ import swrl_rlpd  # noqa: F401  (registers the envs)
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.learners.checkpoint import config_differences
 from swrl_rlpd.learners.presets import agent_config_for, env_settings_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.policies.manual import ManualPolicy
 from swrl_rlpd.policies.tilted import TiltedDemonstrator
 

@@ -16,7 +16,8 @@ from swrl_rlpd import executor
 from swrl_rlpd.executor import BackendConfig, in_worker, open_executor
 from swrl_rlpd.learners.learner_process import LearnerDied
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 

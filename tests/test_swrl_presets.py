@@ -16,7 +16,8 @@ from tiny_agent import TINY
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 from swrl_rlpd.learners.tqc import TQCAgent, TQCConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"

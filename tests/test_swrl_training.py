@@ -18,7 +18,9 @@ from swrl_rlpd.envs.flat_action import (
     force_index_to_continuous,
 )
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer, default_offline_ratio
+from swrl_rlpd.learners.offline_data import default_offline_ratio
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 DATASET = str(Path(__file__).resolve().parents[1] / "datasets" / "handwheel_manual")

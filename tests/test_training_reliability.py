@@ -23,7 +23,8 @@ from tiny_agent import TINY
 from swrl_rlpd.datasets.replay import load_lerobot_transitions
 from swrl_rlpd.learners.checkpoint import REPLAY_PREFIX
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 ENV = "swrl_rlpd/HandwheelValve-v0"
 ROOT = Path(__file__).resolve().parents[1]

@@ -49,7 +49,8 @@ from pathlib import Path
 import torch
 
 from swrl_rlpd.learners.presets import agent_config_for
-from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+from swrl_rlpd.learners.swrl import SwRLTrainer
+from swrl_rlpd.learners.swrl_config import SwRLConfig
 
 
 # the three ways the loop can run the two policies' updates, measured in every pass

@@ -1,8 +1,9 @@
 """SwRL training: one policy per task subspace, learning side by side from the same env steps.
 
 Trainers (`swrl-rlpd train <name>`), all on the SwRL envs' Dict action (force index + S_R box);
-their policies, keys and acting live in swrl_policy.py, the presets in presets.py, what every
-off-policy loop shares in offpolicy.py:
+their policies, keys and acting live in swrl_policy.py, their run config and CLI in
+swrl_config.py, the presets in presets.py, the demonstrations' loading in offline_data.py, where
+and when the updates run in update_rounds.py, what every off-policy loop shares in offpolicy.py:
 - `swrl`: the S_K policy (discrete TQC over the delta-F index, reward R_SK) and the S_R policy
   (continuous TQC over the S_R accelerations, reward R_SR). Each has its own actor, critics,
   online buffer and offline buffer; they read the same observation and one env step feeds both;
@@ -44,9 +45,7 @@ import dataclasses
 import json
 import math
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Optional
 
 import gymnasium as gym
 import numpy as np
@@ -56,15 +55,10 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 from tqdm import tqdm
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
-from swrl_rlpd.config import add_dataclass_args, dataclass_from_args, save_config
+from swrl_rlpd.config import save_config
 from swrl_rlpd.datasets import schema
-from swrl_rlpd.datasets.lerobot_io import read_collection_meta
-from swrl_rlpd.datasets.replay import EPISODE_INDEX, MixedReplay, load_many, online_buffer
-from swrl_rlpd.datasets.shipped import shipped_dataset
+from swrl_rlpd.datasets.replay import EPISODE_INDEX, MixedReplay, online_buffer
 from swrl_rlpd.envs.articulated_env import EnvConfig
-from swrl_rlpd.envs.objects import get_object
-from swrl_rlpd.envs.rewards import relabel_alive
-from swrl_rlpd.executor import in_worker
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.checkpoint import (
     CONFIG,
@@ -73,9 +67,9 @@ from swrl_rlpd.learners.checkpoint import (
     replay_rows,
     save_checkpoint,
 )
-from swrl_rlpd.learners.learner_process import LearnerDied, LearnerProcess
+from swrl_rlpd.learners.learner_process import LearnerDied
+from swrl_rlpd.learners.offline_data import default_datasets, default_offline_ratio, load_offline
 from swrl_rlpd.learners.offpolicy import (
-    RESUMABLE_RUN_FIELDS,
     check_run_folder,
     offline_targets,
     open_log,
@@ -86,151 +80,31 @@ from swrl_rlpd.learners.offpolicy import (
 )
 from swrl_rlpd.learners.presets import (
     PRESETS,
-    agent_config_for,
     dagger_rule_for,
     demonstrations_for,
-    policy_overrides,
     env_settings_for,
+    policy_overrides,
+)
+from swrl_rlpd.learners.swrl_config import (  # add_arguments: the CLI entry, beside main
+    LEARNER_BACKENDS,
+    RESUMABLE,
+    TRAINERS,
+    SwRLConfig,
+    add_arguments,  # noqa: F401
+    config_from_args,
 )
 from swrl_rlpd.learners.swrl_policy import (
     POLICIES,
     SwRLPolicy,
-    buffer_keys,
     build_agents,
+    buffer_keys,
     continuous_to_force_index,
     force_index_to_continuous,
 )
 from swrl_rlpd.learners.tqc import TQCConfig
+from swrl_rlpd.learners.update_rounds import UpdateRounds, learner_kind
 from swrl_rlpd.policies.manual import ManualPolicy
 
-TRAINERS = tuple(POLICIES)
-LEARNER_BACKENDS = ("process", "thread")
-
-@dataclasses.dataclass
-class SwRLConfig:
-    env: str = dataclasses.field(default="swrl_rlpd/HandwheelValve-v0", metadata={"help": "SwRL env id"})
-    steps: int = dataclasses.field(default=100_000, metadata={"help": "total env steps"})
-    out: str = dataclasses.field(default="runs/swrl", metadata={"help": "run folder"})
-    dataset: tuple[str, ...] = dataclasses.field(
-        default=(), metadata={"help": "Manual-controller LeRobot datasets for the offline buffers"}
-    )
-    offline_ratio_sk: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "offline share of S_K batches (default 0.5 on valves with a dataset, else 0)"}
-    )
-    offline_ratio_sr: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "offline share of S_R batches (default as for S_K)"}
-    )
-    preset: str = dataclasses.field(
-        default="cpu", metadata={"help": f"a preset of learners/presets.py, one of {', '.join(PRESETS)}: 'cpu' is "
-                                         "the paper's recipe at CPU size, 'paper' the paper's sizes and cadence, for a GPU"}
-    )
-    update_every: Optional[int] = dataclasses.field(
-        default=None, metadata={"help": "env steps between update rounds (default from the preset)"}
-    )
-    updates_per_round: Optional[int] = dataclasses.field(
-        default=None, metadata={"help": "gradient updates per policy per round (default from the preset)"}
-    )
-    episode_time_limit: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "seconds of articulation per training episode (default: the object's)"}
-    )
-    sk_init_alpha: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "initial temperature of the S_K policy (default from the preset)"}
-    )
-    sr_init_alpha: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "initial temperature of the S_R policy (default from the preset)"}
-    )
-    sr_actor_init_std: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "S_R actor starts at mean 0 with this std (default from the preset)"}
-    )
-    sk_bc_weight: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "behaviour-cloning weight of the S_K actor on offline rows (default from the preset)"}
-    )
-    sr_bc_weight: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "behaviour-cloning weight of the S_R actor on offline rows (default from the preset)"}
-    )
-    sr_bc_q_filter: Optional[bool] = dataclasses.field(
-        default=None, metadata={"help": "clone the S_R actor only on the offline rows where its critic values the "
-                                         "demonstrated action at least as high as its own (Q-filter; default from the preset)"}
-    )
-    sr_gamma: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "discount of the S_R policy's critic (default from the preset, else 0.99)"}
-    )
-    sr_mc_bound: Optional[bool] = dataclasses.field(
-        default=None, metadata={"help": "lift the S_R critic's targets to at least each row's Monte-Carlo return "
-                                         "(MCAC; datasets/mc_returns.py; default from the preset)"}
-    )
-    sr_action_repeat: Optional[int] = dataclasses.field(
-        default=None, metadata={"help": "the S_R policy decides every k env steps and holds its action in between "
-                                         "(k-step transitions; TQCConfig.action_repeat; default from the preset, else 1)"}
-    )
-    sr_noise_beta: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "temporal colour of the S_R policy's acting noise, power ~ 1/f^beta "
-                                         "(0 white, TQC's; 1 pink; default from the preset, else 0)"}
-    )
-    sk_bc_rows: Optional[str] = dataclasses.field(
-        default=None,
-        metadata={"help": "rows of the S_K behaviour cloning: 'offline' (the demonstrations) or 'all' (every row, "
-                  "toward the Manual rule's choice in its observation, DAgger-style; default from the preset)"},
-    )
-    vanilla_bc_rows: Optional[str] = dataclasses.field(
-        default=None,
-        metadata={"help": "rows of the vanilla baseline's behaviour cloning: 'offline' (the demonstrations) or 'all' "
-                  "(its force coordinate also on every row, toward the Manual rule's choice, as --sk-bc-rows all "
-                  "labels S_K; its S_R accelerations stay cloned on the demonstrations only; default 'offline')"},
-    )
-    sr_alive: Optional[str] = dataclasses.field(
-        default=None,
-        metadata={"help": "when R_SR is paid: 'always' (the paper) or 'progress' (only while the object "
-                  "moves; envs/rewards.py); the offline rows are relabelled to match (default from the preset)"},
-    )
-    sr_max_rot_offset: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "rad, clamp on the accumulated S_R rotation (EnvConfig.max_rot_offset; default "
-                                         "from the preset, else 0.6); its checkpoints are evaluated with it"}
-    )
-    sr_max_trans_offset: Optional[float] = dataclasses.field(
-        default=None, metadata={"help": "m, clamp on the accumulated S_R translation (EnvConfig.max_trans_offset; "
-                                         "default from the preset, else 0.1); its checkpoints are evaluated with it"}
-    )
-    sr_action: Optional[str] = dataclasses.field(
-        default=None, metadata={"help": "what the S_R action means: 'acceleration' (the paper) or 'target' (the S_R pose "
-                                         "as a fraction of the offset clamp, reached by the planner's PD loop; "
-                                         "EnvConfig.sr_action); default from the preset, else 'acceleration'"}
-    )
-    learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
-    buffer_size: Optional[int] = dataclasses.field(
-        default=None, metadata={"help": "online rows per policy (default: --steps, so every online step stays, as in "
-                                         "RLPD and the paper: 1e6 rows for 1e6 steps); a resumed run may raise it"},
-    )
-    checkpoint_every: int = 10_000
-    seed: int = 0
-    device: str = dataclasses.field(default="auto", metadata={"help": "auto (CUDA if present), cpu, cuda"})
-    torch_threads: int = dataclasses.field(
-        default=1,
-        metadata={"help": "torch intra-op threads (1: these small networks gain little from 2 threads, "
-                  "and lose 5-10x when the cores are shared)"},
-    )
-    parallel_learners: bool = dataclasses.field(
-        default=True,
-        metadata={"help": "update the policies at the same time, one core each; the same results as "
-                  "one after the other (--no-parallel-learners)"},
-    )
-    learner_backend: str = dataclasses.field(
-        default="process",
-        metadata={"help": "parallel learners in 'process'es (one per policy; threads instead on a GPU or inside an "
-                  "executor's worker: a local pool's or Ray's) or 'thread's (the GIL serialises their Python halves)"},
-    )
-    act_while_learning: bool = dataclasses.field(
-        default=False,
-        metadata={"help": "step the env through the next update_every steps while the learners run a round, "
-                  "acting with the actors as they were before it (one round stale; bench train measures the "
-                  "gain); not the weights of the default loop, but the same ones with every backend"},
-    )
-    resume: bool = dataclasses.field(default=False, metadata={"help": "continue the run in --out"})
-    quiet: bool = dataclasses.field(default=False, metadata={"help": "no progress bar"})
-
-
-# fields a resumed run may change; everything else must match the checkpoint
-RESUMABLE = tuple(f"run.{k}" for k in RESUMABLE_RUN_FIELDS + ("torch_threads", "parallel_learners", "learner_backend"))
 LOG_FIELDS = (
     "episode", "env_step", "return_sk", "return_sr", "length", "final_joint_pos", "articulated",
     "termination", "loss_critic_sk", "loss_actor_sk", "loss_critic_sr", "loss_actor_sr",
@@ -241,12 +115,6 @@ LOG_FIELDS = (
 # --- the trainer ---------------------------------------------------------------------------------
 def _object_of(env: gym.Env) -> str:
     return str(env.unwrapped.object_name)
-
-
-def default_offline_ratio(given: Optional[float], object_name: str, has_dataset: bool) -> float:
-    if given is not None:
-        return float(given)
-    return 0.5 if has_dataset and get_object(object_name).offline_data_by_default else 0.0
 
 
 class SwRLTrainer:
@@ -289,11 +157,9 @@ class SwRLTrainer:
         for i, n in enumerate(self.names):  # each update's noise from its own stream: thread-order free
             self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
-        self._learners = None  # parallel_learners: a thread pool made in train(), or a LearnerProcess per policy
-        self.learners_used: str | None = None  # train() decides: "sequential", "process" or "thread"
-        self._round = None  # the update round in flight (act_while_learning) and its learners' handles
-        self._held: list[TensorDict] = []  # transitions stepped meanwhile: stored when the round ends
-        self._round_done: dict[str, dict] = {}  # its policies that have finished
+        self.rounds: UpdateRounds | None = None  # train() makes them, on the learners it chooses
+        self.learners_used: str | None = None  # "sequential", "process" or "thread"
+        self._held: list[TensorDict] = []  # transitions stepped during a round: stored when it ends
         self.n_force = int(self.env.action_space["force"].n)
         # policies cloned toward the Manual rule on every row store its choice in each transition
         self.expert_labelled = tuple(n for n in self.names if self.agents[n].config.bc_rows == "all")
@@ -307,7 +173,7 @@ class SwRLTrainer:
                      for n in self.names}
         # n-step and mc_bound policies store each transition once what their targets need is known
         self.target_queues = {n: q for n, a in self.agents.items() if (q := target_queue(a.config)) is not None}
-        self.datasets = tuple(run.dataset) or self._shipped_dataset()
+        self.datasets = tuple(run.dataset) or default_datasets(self.object_name, demonstrations_for(run), run.preset)
         ratios = {
             "sk": default_offline_ratio(run.offline_ratio_sk, self.object_name, bool(self.datasets)),
             "sr": default_offline_ratio(run.offline_ratio_sr, self.object_name, bool(self.datasets)),
@@ -332,49 +198,10 @@ class SwRLTrainer:
         self.updates = {n: 0 for n in self.names}
         self.timing = {"sim_s": 0.0, "learn_s": 0.0, "act_s": 0.0, "prior_wall_s": 0.0}
 
-    def _shipped_dataset(self) -> tuple[str, ...]:
-        """The valve tasks use shipped data by default when none is given: the Manual dataset, or the
-        one the preset's `demonstrations` names."""
-        if not get_object(self.object_name).offline_data_by_default:
-            return ()
-        kind = demonstrations_for(self.run)
-        shipped = shipped_dataset(self.object_name, kind)
-        if shipped is None and kind != "manual":
-            raise FileNotFoundError(
-                f"preset {self.run.preset!r} mixes in datasets/{self.object_name}_{kind}, which is missing: "
-                "rebuild the shipped datasets with `bash datasets/regenerate.sh`, or name one with --dataset"
-            )
-        return (str(shipped),) if shipped else ()
-
     def _offline_data(self) -> TensorDict:
-        if not self.datasets:
-            raise ValueError(
-                "an offline ratio above 0 needs Manual data: pass --dataset datasets/<name> "
-                "or set --offline-ratio-sk 0 --offline-ratio-sr 0"
-            )
-        for root in self.datasets:
-            recorded = read_collection_meta(root).get("object_name")
-            if recorded and recorded != self.object_name:
-                raise ValueError(
-                    f"--dataset {root} holds {recorded} episodes, but --env {self.run.env} is the {self.object_name}: "
-                    f"offline data must come from the env it is mixed into (datasets/{self.object_name}_manual)"
-                )
-        data = load_many(self.datasets, self.env.observation_space, self.env.action_space)
-        nxt, cfg = data["next"], self.env_config
-        if cfg.sr_action == "target":
-            moving = int((data[schema.TD_ACTION_REDUNDANT] != 0).any(-1).sum())
-            if moving:
-                raise ValueError(
-                    f"the S_R actions of {', '.join(map(str, self.datasets))} are accelerations ({moving} rows are not 0), "
-                    "but this run reads S_R actions as pose targets (sr_action 'target'): only demonstrations that "
-                    "hold the grasp pose (datasets/<object>_manual) mean the same in both; use those, or "
-                    "--sr-action acceleration"
-                )
-        nxt[schema.TD_REWARD_SR] = relabel_alive(
-            nxt[schema.TD_REWARD_SR], nxt[schema.TD_REWARD_SK], nxt[schema.TD_OBJECT_JOINT_VEL],
-            self.env.unwrapped.velocity_band, cfg.sr_alive, cfg.terminal_reward,
-        )
-        nxt[schema.TD_REWARD] = nxt[schema.TD_REWARD_SK] + nxt[schema.TD_REWARD_SR]
+        """The demonstrations with the keys this trainer's policies read: the Manual rule's choice
+        for the DAgger-labelled ones, the concatenated action for vanilla."""
+        data = load_offline(self.datasets, self.env, self.env_config, self.run.env)
         if self.expert is not None:
             data[schema.TD_EXPERT_ACTION] = self._expert_labels(data[schema.TD_OBS][:, -1])
         if "vanilla" in self.names:
@@ -420,7 +247,7 @@ class SwRLTrainer:
         return self.policy.act(obs)
 
     def add(self, td: TensorDict) -> None:
-        if self._round is not None:  # learner processes may be reading the storage: it stays as drawn
+        if self.rounds is not None and self.rounds.in_flight:  # learners may be reading the storage: it stays as drawn
             self._held.append(td)
             return
         episode_over = bool(td["next", schema.TD_DONE])
@@ -451,8 +278,8 @@ class SwRLTrainer:
         return self.finish_round()
 
     def submit_round(self) -> None:
-        """Start an update round (`update_round` without the wait)."""
-        processes = isinstance(self._learners, dict)
+        """Start an update round (`update_round` without the wait): every batch's indices drawn
+        here, in the order the sequential loop draws them."""
         batches: dict[str, list] = {n: [] for n in self.names}
         for _ in range(self.updates_per_round):
             for n in self.names:
@@ -460,40 +287,18 @@ class SwRLTrainer:
                 if c.obs_norm and self.updates[n] == 0 and not batches[n]:
                     self._fit_obs_norm(n)
                 batches[n].append(self.replays[n].draw(c.batch_size, chunks=c.utd))
-        if processes and not self._learners:  # forked now that the online storage is allocated
-            self._learners = {n: LearnerProcess(n, self.agents[n], self.replays[n], self.run.torch_threads)
-                              for n in self.names}
-
-        def learn(name: str) -> dict[str, float]:
-            # the rows are gathered here, in the policy's own thread: the storage is not written
-            # while a round is in flight (`add` holds the new transitions)
-            for drawn in batches[name]:
-                metrics = self.agents[name].update(self.replays[name].gather(drawn))
-            return metrics
-
-        if isinstance(self._learners, dict):  # learner processes
-            for n in self.names:
-                self._learners[n].submit(batches[n])
-            self._round = {n: self._learners[n].result for n in self.names}
-        elif self._learners is not None:
-            self._round = {n: self._learners.submit(learn, n).result for n in self.names}
-        else:  # one policy after the other, now
-            done = {n: learn(n) for n in self.names}
-            self._round = {n: (lambda n=n: done[n]) for n in self.names}
+        self.rounds.submit(batches)
 
     def finish_round(self) -> dict[str, float]:
-        """Wait for the round in flight (a learner's death or exception surfaces here), then store
-        the transitions stepped meanwhile; {} when none is in flight."""
-        if self._round is None:
+        """Wait for the round in flight (a learner's death or exception surfaces here and drops the
+        transitions stepped meanwhile: the run stops), then store those; {} when none is in flight."""
+        if self.rounds is None or not self.rounds.in_flight:
             return {}
-        for n in list(self._round):  # an interrupt between two waits leaves only the other to wait for
-            try:
-                self._round_done[n] = self._round[n]()
-            except Exception:  # the learner failed or died: the run stops, without this round
-                self._round, self._round_done, self._held = None, {}, []
-                raise
-            del self._round[n]
-        results, self._round, self._round_done = self._round_done, None, {}
+        try:
+            results = self.rounds.wait()
+        except Exception:
+            self._held = []
+            raise
         held, self._held = self._held, []
         for td in held:
             self.add(td)
@@ -523,9 +328,8 @@ class SwRLTrainer:
         return {f"{n}.{k}": v for n, a in self.agents.items() for k, v in a.state_dict().items()}
 
     def save(self, wall_s: float) -> None:
-        if isinstance(self._learners, dict):
-            for learner in self._learners.values():
-                learner.pull_state()  # the optimizer and generator states live in the processes
+        if self.rounds is not None:
+            self.rounds.pull_state()  # the optimizer and generator states of learner processes live there
         state = {
             "optimizers": {n: a.optimizer_state_dict() for n, a in self.agents.items()},
             "step": self.step,
@@ -562,13 +366,9 @@ class SwRLTrainer:
         t0 = time.monotonic()
         wall = lambda: prior_wall + time.monotonic() - t0  # noqa: E731
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
-        self.learners_used = self._choose_learners()
-        if self.learners_used == "process":
-            self._learners = {}  # a LearnerProcess per policy, forked at the first update round
-        elif self.learners_used == "thread":
-            threads = run.torch_threads
-            self._learners = ThreadPoolExecutor(len(self.names), thread_name_prefix="learner",
-                                                initializer=lambda: torch.set_num_threads(threads))
+        self.learners_used = learner_kind(run.parallel_learners, len(self.names), run.act_while_learning,
+                                          run.learner_backend, self.device)
+        self.rounds = UpdateRounds(self.learners_used, self.agents, self.replays, run.torch_threads)
 
         def save_at_exit() -> None:
             if self.step % run.checkpoint_every:  # not just written by the loop
@@ -592,35 +392,14 @@ class SwRLTrainer:
         (out / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         return summary
 
-    def _choose_learners(self) -> str:
-        """Where the policies' updates run: "sequential" (one after the other, in the loop),
-        "process" (a learner process each) or "thread" (a thread each: on a GPU, or inside an
-        executor's worker, which may not fork)."""
-        run = self.run
-        # a single policy (vanilla, swrl-sr, swrl-sk) gains from a learner of its own only beside the env steps
-        if not run.parallel_learners or (len(self.names) == 1 and not run.act_while_learning):
-            return "sequential"
-        if run.learner_backend == "process" and self.device.type == "cpu" and not in_worker():
-            return "process"
-        return "thread"
-
     def _stop_learners(self) -> None:
-        """An update in flight finishes before the save; learner processes hand their state over
-        first (when they still can: after a death the run stops without saving)."""
+        """An update in flight finishes before the save (so the transitions stepped meanwhile are
+        saved too); learner processes hand their state over when they still can."""
         try:
-            self.finish_round()  # so that the transitions stepped meanwhile are saved too
+            self.finish_round()
         except (LearnerDied, RuntimeError):
             pass  # reported already, by the loop's own wait
-        learners, self._learners = self._learners, None
-        if isinstance(learners, dict):
-            for learner in learners.values():
-                try:
-                    learner.pull_state()
-                except (LearnerDied, RuntimeError):
-                    pass
-                learner.close()
-        elif learners is not None:
-            learners.shutdown(wait=True)
+        self.rounds.close()
 
     def _reset(self):
         self.policy.reset()
@@ -709,33 +488,6 @@ class SwRLTrainer:
 
 
 # --- CLI -----------------------------------------------------------------------------------------
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_dataclass_args(parser, SwRLConfig)
-    group = parser.add_argument_group("TQC overrides (default: the preset's values)")
-    for field in ("features", "lstm_hidden", "actor_hidden", "critic_hidden", "n_critics", "n_quantiles",
-                  "drop_per_critic", "batch_size", "utd", "lr", "gamma", "n_step", "tau", "layer_norm", "obs_norm",
-                  "obs_norm_min_std", "discrete_entropy_scale"):
-        typ = {f.name: f for f in dataclasses.fields(TQCConfig)}[field]
-        flag = "--" + field.replace("_", "-")
-        if field in ("actor_hidden", "critic_hidden"):
-            group.add_argument(flag, type=int, nargs="+", default=None)
-        elif field in ("layer_norm", "obs_norm"):
-            group.add_argument(flag, action=argparse.BooleanOptionalAction, default=None)
-        else:
-            group.add_argument(flag, type=type(typ.default), default=None)
-
-
-def config_from_args(args: argparse.Namespace) -> tuple[SwRLConfig, TQCConfig]:
-    run = dataclass_from_args(SwRLConfig, args)
-    agent_fields = {f.name for f in dataclasses.fields(TQCConfig)}
-    overrides = {
-        k: tuple(v) if isinstance(v, list) else v
-        for k, v in vars(args).items()
-        if k in agent_fields and v is not None
-    }
-    return run, agent_config_for(run.preset, **overrides)
-
-
 def main(args: argparse.Namespace) -> int:
     run, agent_config = config_from_args(args)
     summary = SwRLTrainer(args.trainer, run, agent_config).train()

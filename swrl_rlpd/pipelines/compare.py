@@ -174,7 +174,8 @@ def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str,
         ))
         return method, object_name, metrics
     from swrl_rlpd.learners.presets import agent_config_for, demonstrations_for
-    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+    from swrl_rlpd.learners.swrl import SwRLTrainer
+    from swrl_rlpd.learners.swrl_config import SwRLConfig
 
     resume = (run / "checkpoint").is_dir()
     offline = {}

@@ -70,7 +70,8 @@ def run_demo(config: DemoConfig) -> Path:
     from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, read_results
     from swrl_rlpd.eval.report import build_report
     from swrl_rlpd.learners.presets import agent_config_for
-    from swrl_rlpd.learners.swrl import SwRLConfig, SwRLTrainer
+    from swrl_rlpd.learners.swrl import SwRLTrainer
+    from swrl_rlpd.learners.swrl_config import SwRLConfig
 
     out = Path(config.out)
     _prepare_out(out)
