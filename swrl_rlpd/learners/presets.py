@@ -332,11 +332,19 @@ PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
 # seeds 0, 1 +14.7 %, +14.3 %, above their S_K half by +1.9 +- 0.8 % (paired; `-mid` -0.3 +- 1.6);
 # `-sr2hz` seed 0 +15.3 %, +2.8 +- 1.5 % above it; lever `-sr4hz` seeds 0, 1 +7.9 %, +6.4 %, level with
 # it (+0.4 +- 0.6 %; results/lever_cpu_dagger_nocut_100k/); vanilla and SwRL-S_R with this preset below
-# SwRL (results/table1_cpu_dagger_nocut_mid_target_sr4hz_100k_valves/). Hold and discount not measured apart.
+# SwRL (results/table1_cpu_dagger_nocut_mid_target_sr4hz_100k_valves/). Hold and discount apart: `-sr4hz-gamma99` below.
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz"] = {
     **PRESETS["cpu-dagger-nocut-mid-target"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"]["sr"], "action_repeat": 25, "gamma": 0.998}},
+}
+# The ablation of `-sr4hz`'s two changes: its held decision with the S_R discount left at 0.99 per env
+# step (0.78 per held decision, a horizon of about 1 s), so that the hold is measured apart from the
+# longer discount (`-target` is the discount's 0.99 without the hold).
+PRESETS["cpu-dagger-nocut-mid-target-sr4hz-gamma99"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
+    "policies": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"],
+                 "sr": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"]["sr"], "gamma": 0.99}},
 }
 PRESETS["cpu-dagger-nocut-mid-target-sr2hz"] = {
     **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
