@@ -158,7 +158,6 @@ class SwRLTrainer:
             self.agents[n].use_generator(1_000 * run.seed + i + 1)
         self.policy = SwRLPolicy(self.agents, self.env, deterministic=False)
         self.rounds: UpdateRounds | None = None  # train() makes them, on the learners it chooses
-        self.learners_used: str | None = None  # "sequential", "process" or "thread"
         self._held: list[TensorDict] = []  # transitions stepped during a round: stored when it ends
         self.n_force = int(self.env.action_space["force"].n)
         # policies cloned toward the Manual rule on every row store its choice in each transition
@@ -366,9 +365,9 @@ class SwRLTrainer:
         t0 = time.monotonic()
         wall = lambda: prior_wall + time.monotonic() - t0  # noqa: E731
         bar = tqdm(total=run.steps, initial=self.step, disable=run.quiet, desc=f"{self.trainer} {self.object_name}", unit="step")
-        self.learners_used = learner_kind(run.parallel_learners, len(self.names), run.act_while_learning,
-                                          run.learner_backend, self.device)
-        self.rounds = UpdateRounds(self.learners_used, self.agents, self.replays, run.torch_threads)
+        kind = learner_kind(run.parallel_learners, len(self.names), run.act_while_learning,
+                            run.learner_backend, self.device)
+        self.rounds = UpdateRounds(kind, self.agents, self.replays, run.torch_threads)
 
         def save_at_exit() -> None:
             if self.step % run.checkpoint_every:  # not just written by the loop
@@ -483,7 +482,7 @@ class SwRLTrainer:
             "act_s": t["act_s"],
             "sim_fraction": t["sim_s"] / busy if busy > 0 else float("nan"),
             "device": str(self.device),
-            "learners": self.learners_used,
+            "learners": self.rounds.kind,
         }
 
 
