@@ -332,7 +332,7 @@ PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
 # seeds 0, 1 +14.7 %, +14.3 %, above their S_K half by +1.9 +- 0.8 % (paired; `-mid` -0.3 +- 1.6);
 # `-sr2hz` seed 0 +15.3 %, +2.8 +- 1.5 % above it; lever `-sr4hz` seeds 0, 1 +7.9 %, +6.4 %, level with
 # it (+0.4 +- 0.6 %; results/lever_cpu_dagger_nocut_100k/); vanilla and SwRL-S_R with this preset below
-# SwRL on both valves (results/table1_cpu_dagger_nocut_mid_target_sr4hz_100k_valves/). Hold and discount apart: `-sr4hz-gamma99` below (not measured yet).
+# SwRL on both valves (results/table1_cpu_dagger_nocut_mid_target_sr4hz_100k_valves/). Hold and discount apart: `-sr4hz-gamma99` below.
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz"] = {
     **PRESETS["cpu-dagger-nocut-mid-target"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target"]["policies"],
@@ -340,9 +340,10 @@ PRESETS["cpu-dagger-nocut-mid-target-sr4hz"] = {
 }
 # The ablation of `-sr4hz`'s two changes: its held decision with the S_R discount left at 0.99 per env
 # step (0.78 per held decision, a horizon of about 1 s), so that the hold is measured apart from the
-# longer discount (`-target` is the discount's 0.99 without the hold). Not measured yet: its first
-# handwheel run was stopped at 68.5k env steps for a session's budget (in training 65 of 101 episodes
-# ended at a joint limit, `-sr4hz` seed 0 56 of 99 over the same steps; training episodes, not cases).
+# longer discount (`-target` is the discount's 0.99 without the hold). Measured (handwheel seed 0, 100k
+# env steps, results/handwheel_cpu_dagger_nocut_mid_target_100k/): +12.6 %, level with its S_K half
+# (-0.0 +- 1.3 %) and with `-target` (+12.5 %), 2.2 +- 1.2 % below `-sr4hz` seed 0: the hold pays only
+# with the longer discount.
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz-gamma99"] = {
     **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"],
