@@ -330,8 +330,8 @@ PRESETS["cpu-dagger-nocut-mid-sr10hz"] = {
 # backups, so that a joint-limit ending a few seconds ahead reaches the decision that could delay it.
 # Measured (100k env steps, results/handwheel_cpu_dagger_nocut_mid_target_100k/): `-sr4hz` handwheel
 # seeds 0, 1 +14.7 %, +14.3 %, above their S_K half by +1.9 +- 0.8 % (paired; `-mid` -0.3 +- 1.6);
-# `-sr2hz` seed 0 +15.3 %, +2.8 +- 1.5 % above it; lever `-sr4hz` seeds 0, 1 +7.9 %, +6.4 %, level with
-# it (+0.4 +- 0.6 %; results/lever_cpu_dagger_nocut_100k/); vanilla and SwRL-S_R with this preset below
+# `-sr2hz` seed 0 +15.3 %, +2.8 +- 1.5 % above it; lever `-sr4hz` seeds 0, 1, 2 +7.9 %, +6.4 %, +8.1 %,
+# level with it (+0.7 +- 0.5 %; results/lever_cpu_dagger_nocut_100k/); vanilla and SwRL-S_R with this preset below
 # SwRL on both valves (results/table1_cpu_dagger_nocut_mid_target_sr4hz_100k_valves/). Hold and discount apart: `-sr4hz-gamma99` below.
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz"] = {
     **PRESETS["cpu-dagger-nocut-mid-target"],
