@@ -31,6 +31,7 @@ import swrl_rlpd
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
+from swrl_rlpd.envs.observation import FRAME_SIZE
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.policies.manual import ManualPolicy
@@ -162,8 +163,9 @@ def run_episode(env, policy, seed: int) -> dict[str, np.ndarray]:
         action = policy.act(obs)
         next_obs, reward, terminated, truncated, info = env.step(action)
         done = bool(terminated or truncated)
-        rows[schema.OBS_STATE].append(obs[-1])
-        rows[schema.NEXT_OBS_STATE].append(next_obs[-1])
+        # the paper's 27 values: an env's force slots are rebuilt from the force actions on loading
+        rows[schema.OBS_STATE].append(obs[-1, :FRAME_SIZE])
+        rows[schema.NEXT_OBS_STATE].append(next_obs[-1, :FRAME_SIZE])
         rows[schema.ACTION_FORCE].append([action["force"]])
         rows[schema.ACTION_REDUNDANT].append(action["redundant"])
         rows[schema.REWARD].append([reward])

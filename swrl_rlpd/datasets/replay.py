@@ -116,7 +116,7 @@ def _open(root: str | Path):
     return LeRobotDataset(root.name, root=root)
 
 
-def _windows(frames: np.ndarray, frame_index: np.ndarray) -> np.ndarray:
+def episode_windows(frames: np.ndarray, frame_index: np.ndarray) -> np.ndarray:
     """[N, HISTORY, F] windows ending at each frame, within its episode, left-padded with the
     episode's frame 0 (as envs/observation.window_from_frames does)."""
     offsets = np.arange(-HISTORY + 1, 1)
@@ -156,7 +156,7 @@ def load_lerobot_transitions(
                 f"{int(episode[first])} frame {int(frame_index[first])}; repair or drop those episodes "
                 "before training on it"
             )
-    obs = _windows(cols[schema.OBS_STATE], frame_index)
+    obs = episode_windows(cols[schema.OBS_STATE], frame_index)
     next_obs = np.concatenate([obs[:, 1:], cols[schema.NEXT_OBS_STATE][:, None]], axis=1)
     n = len(force)
 

@@ -67,6 +67,10 @@ class EnvConfig:
     force_scale: float = 5.0  # newtons per unit of delta F, applied once per policy step
     initial_force: float = 0.0  # N at the start of the articulation phase
     max_force: float = 150.0  # N; about what the 70 N-per-finger grasp can hold by friction
+    # Append the applied force (F / max_force) and the last S_K action (one-hot) to every frame
+    # (observation.py), a named task setting: the paper's frame has neither, and one force step
+    # moves its scaled torques by at most 0.006 (docs/objects.md "Observation").
+    observe_force: bool = False
     # S_R action: accelerations in [-1, 1] times these scales, integrated by the planner. The
     # authors use 10 rad/s^2; at that scale the exploration noise, integrated twice, loses the grasp
     # in most episodes (docs/design_notes.md), so 1 rad/s^2 (0.1 m/s^2, the same at 10 cm).
@@ -159,9 +163,11 @@ class ArticulatedEnv(gym.Env):
         self.n_redundant = self.subspaces.n_redundant
         self.dt = config.policy_ticks * physics_timestep()
         self.max_steps = int(round(self.time_limit / self.dt))
+        self._observe_force = bool(config.observe_force)
+        frame_low, frame_high = obs_layout.frame_bounds(self._observe_force, len(self.force_deltas))
         self.observation_space = gym.spaces.Box(
-            low=np.tile(obs_layout.FRAME_LOW, (obs_layout.HISTORY, 1)),
-            high=np.tile(obs_layout.FRAME_HIGH, (obs_layout.HISTORY, 1)),
+            low=np.tile(frame_low, (obs_layout.HISTORY, 1)),
+            high=np.tile(frame_high, (obs_layout.HISTORY, 1)),
             dtype=np.float32,
         )
         self.action_space = gym.spaces.Dict(
@@ -175,7 +181,8 @@ class ArticulatedEnv(gym.Env):
         self._raw = np.zeros(obs_layout.FRAME_SIZE)  # read_state's values, then the velocity estimate
         self._state = self._raw[:STATE_SIZE]
         self._tcp = self._raw[obs_layout.TCP_POS]  # the TCP position in {O} of the last read
-        self._scaled = np.zeros(obs_layout.FRAME_SIZE)
+        self._scaled = np.zeros(len(frame_low))
+        self._scaled_base = self._scaled[: obs_layout.FRAME_SIZE]  # a view: the paper's 27 values
         self._renderer = None
         self._renderer_model = None
         self.model = self.data = self.controller = None
@@ -262,6 +269,7 @@ class ArticulatedEnv(gym.Env):
     def _start_articulation(self) -> None:
         self.controller.set_selection(self._selection)
         self.force = float(self.config.initial_force)
+        self._last_force_index = -1  # no S_K action yet in this articulation phase
         self._prev_redundant = [0.0] * self.n_redundant
         self._steps = 0
         self._no_grasp_steps = 0
@@ -279,7 +287,8 @@ class ArticulatedEnv(gym.Env):
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
         force_index, redundant = self._check_action(action)
         cfg, planner, ctrl = self.config, self.planner, self.controller
-        self.force = min(cfg.max_force, max(0.0, self.force + self.force_deltas[force_index] * cfg.force_scale))
+        self.force = obs_layout.apply_force_delta(self.force, self.force_deltas[force_index], cfg.force_scale, cfg.max_force)
+        self._last_force_index = force_index
         if self._sr_targets:
             redundant = planner.accel_toward(planner.targets_from_action(redundant))
         planner.integrate(redundant)
@@ -383,13 +392,19 @@ class ArticulatedEnv(gym.Env):
     def _frame(self) -> np.ndarray:
         """The observation frame (observation.py layout) from the last read_state, in float64 (the
         window's float32 assignment rounds it, as the layout's clip bounds are float32 values)."""
-        raw, scaled = self._raw, self._scaled
+        raw, scaled = self._raw, self._scaled_base
         raw[obs_layout.JOINT_VEL_ESTIMATE.start] = self._vel_estimate
         np.subtract(raw, _FRAME_OFFSET, out=scaled)
         np.multiply(scaled, _FRAME_SCALE, out=scaled)
         np.minimum(scaled, _FRAME_HIGH, out=scaled)
         np.maximum(scaled, _FRAME_LOW, out=scaled)
-        return scaled
+        if self._observe_force:
+            slots = self._scaled[obs_layout.APPLIED_FORCE :]
+            slots[:] = 0.0
+            slots[0] = self.force / self.config.max_force
+            if self._last_force_index >= 0:
+                slots[1 + self._last_force_index] = 1.0
+        return self._scaled
 
     def _info(self, reward_sk: float, reward_sr: float, termination: str, success: bool) -> dict:
         # numbers as numpy scalars: readers such as TorchRL's default_info_dict_reader need a dtype

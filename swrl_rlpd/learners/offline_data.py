@@ -1,20 +1,24 @@
 """The Manual demonstrations as the SwRL trainers' offline rows: which datasets a run mixes in by
 default, what share of each batch they fill, and loading them checked against the env they are
-mixed into (its object, its S_R action meaning) with R_SR relabelled to the run's `sr_alive`."""
+mixed into (its object, its S_R action meaning) with R_SR relabelled to the run's `sr_alive`, and,
+for an env that observes the force, its force slots rebuilt from the recorded force choices."""
 
 from __future__ import annotations
 
 from typing import Optional
 
 import gymnasium as gym
+import numpy as np
+import torch
 from tensordict import TensorDict
 
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.lerobot_io import read_collection_meta
-from swrl_rlpd.datasets.replay import load_many
+from swrl_rlpd.datasets.replay import EPISODE_INDEX, episode_windows, load_many
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.objects import get_object
+from swrl_rlpd.envs.observation import FRAME_SIZE, force_slots
 from swrl_rlpd.envs.rewards import relabel_alive
 
 
@@ -54,7 +58,9 @@ def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig,
                 f"--dataset {root} holds {recorded} episodes, but --env {env_id} is the {object_name}: "
                 f"offline data must come from the env it is mixed into (datasets/{object_name}_manual)"
             )
-    data = load_many(datasets, env.observation_space, env.action_space)
+    data = load_many(datasets, base_observation_space(env.observation_space), env.action_space)
+    if env_config.observe_force:
+        data = with_force_slots(data, env_config)
     if env_config.sr_action == "target":
         moving = int((data[schema.TD_ACTION_REDUNDANT] != 0).any(-1).sum())
         if moving:
@@ -72,3 +78,30 @@ def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig,
     nxt[schema.TD_REWARD] = nxt[schema.TD_REWARD_SK] + nxt[schema.TD_REWARD_SR]
     return data
 
+
+
+def base_observation_space(space: gym.spaces.Box) -> gym.spaces.Box:
+    """The env's window without its force slots: the layout the datasets store."""
+    return gym.spaces.Box(space.low[..., :FRAME_SIZE], space.high[..., :FRAME_SIZE], dtype=space.dtype)
+
+
+def with_force_slots(data: TensorDict, env_config: EnvConfig) -> TensorDict:
+    """`data`'s windows with the force slots appended to every frame, as an env with
+    `observe_force` and `env_config`'s force rule shows them along the recorded force choices (the
+    Manual datasets were recorded with the default rule, which every preset keeps)."""
+    episode = data[EPISODE_INDEX].numpy()
+    start = np.ones(len(episode), dtype=bool)
+    start[1:] = episode[1:] != episode[:-1]
+    first = np.maximum.accumulate(np.where(start, np.arange(len(episode)), 0))
+    before, after = force_slots(
+        data[schema.TD_ACTION_FORCE].numpy(), start, env_config.force_deltas, env_config.force_scale,
+        env_config.initial_force, env_config.max_force,
+    )
+    windows = episode_windows(before, np.arange(len(episode)) - first)
+    next_windows = np.concatenate([windows[:, 1:], after[:, None]], axis=1)
+    out = data.clone(recurse=False)
+    out[schema.TD_OBS] = torch.cat([data[schema.TD_OBS], torch.as_tensor(windows)], dim=-1)
+    nxt = data["next"].clone(recurse=False)
+    nxt[schema.TD_OBS] = torch.cat([data["next", schema.TD_OBS], torch.as_tensor(next_windows)], dim=-1)
+    out["next"] = nxt
+    return out

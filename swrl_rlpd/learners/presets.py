@@ -52,6 +52,8 @@
   steps (10 Hz) and holding its acceleration in between (`action_repeat` 10; 10-step transitions).
 - `cpu-dagger-nocut-mid-target-sr4hz`, `-target-sr2hz`: `-target` with the S_R pose target decided
   every 25 or 50 env steps and the S_R discount 0.998 per env step (`action_repeat`, `gamma`).
+- `cpu-dagger-nocut-mid-target-sr4hz-forceobs`: `-sr4hz` with the applied force and the last S_K
+  action in every observation frame (a task variant, `EnvConfig.observe_force`).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -355,6 +357,16 @@ PRESETS["cpu-dagger-nocut-mid-target-sr2hz"] = {
                  "sr": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"]["sr"], "action_repeat": 50}},
 }
 
+# The named task variant in which the policies see the force they apply (issue: the force policy, its
+# cause 4): `-sr4hz` with every frame carrying F / F_max and the last S_K action one-hot
+# (`EnvConfig.observe_force`, envs/observation.py), so that the force policy's state is in its window
+# and not only in the torques, where one 0.5 N step moves a scaled torque by at most 0.006. The
+# Manual rows get the same slots, rebuilt from their recorded force choices.
+PRESETS["cpu-dagger-nocut-mid-target-sr4hz-forceobs"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
+    "env": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["env"], "observe_force": True},
+}
+
 DAGGER_RULES = ("manual", "manual-nocut")
 # per-policy TQC fields a preset (`policies`) or the --sk-* / --sr-* flags may set
 POLICY_FIELDS = ("init_alpha", "actor_init_std", "bc_weight", "bc_rows", "gamma", "noise_beta", "bc_q_filter", "mc_bound",
@@ -405,10 +417,12 @@ def sr_alive_for(run) -> str:
 
 def env_settings_for(run) -> dict:
     """The `EnvConfig` fields a run trains with: the preset's `env`, then the run's
-    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`, `sr_action`); the rest stay the defaults."""
+    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`, `sr_action`, `observe_force`); the rest
+    stay the defaults."""
     out = {"sr_alive": sr_alive_for(run), **PRESETS[run.preset].get("env", {})}
-    if getattr(run, "sr_action", None) is not None:
-        out["sr_action"] = run.sr_action
+    for field in ("sr_action", "observe_force"):
+        if getattr(run, field, None) is not None:
+            out[field] = getattr(run, field)
     for field in ("max_rot_offset", "max_trans_offset"):
         value = getattr(run, f"sr_{field}", None)
         if value is not None:

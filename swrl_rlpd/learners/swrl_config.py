@@ -107,6 +107,11 @@ class SwRLConfig:
                                          "as a fraction of the offset clamp, reached by the planner's PD loop; "
                                          "EnvConfig.sr_action); default from the preset, else 'acceleration'"}
     )
+    observe_force: Optional[bool] = dataclasses.field(
+        default=None, metadata={"help": "append the applied force and the last S_K action to every observation frame "
+                                         "(EnvConfig.observe_force; the offline rows' slots are rebuilt from their force "
+                                         "choices); default from the preset, else off (the paper's frame)"}
+    )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "online rows per policy (default: --steps, so every online step stays, as in "
