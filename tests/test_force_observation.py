@@ -9,12 +9,13 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 from tiny_agent import TINY
 
 import swrl_rlpd  # noqa: F401  (registers the envs)
-from swrl_rlpd.collect.collector import run_episode
-from swrl_rlpd.datasets import schema
+from swrl_rlpd.collect.collector import CollectConfig, collect_episodes, run_episode
+from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.observation import FRAME_SIZE, force_slots
 from swrl_rlpd.eval.evaluate import PolicySpec, _make_worker
@@ -128,3 +129,18 @@ def test_the_preset_trains_and_evaluates_with_the_force_in_view(tmp_path):
                        preset=PRESET, observe_force=False)
     assert SwRLTrainer("swrl", plain, agent_config_for(PRESET, **TINY)).env.observation_space.shape == (10, FRAME_SIZE)
 
+
+
+def test_a_dataset_of_another_force_rule_is_refused_and_collection_records_the_rule(tmp_path):
+    config = EnvConfig(observe_force=True, randomise=False, time_limit=0.1)
+    result = collect_episodes(CollectConfig(env=ENV, episodes=1, out=str(tmp_path / "ds")),
+                              env_kwargs={"config": config}, progress=False)
+    meta = lerobot_io.read_collection_meta(result.root)
+    assert meta["force_rule"] == schema.force_rule(config) == schema.recorded_force_rule({})
+    env = gym.make(ENV, config=config)
+    assert load_offline((str(result.root),), env, config, ENV)[schema.TD_OBS].shape[-1] == env.observation_space.shape[-1]
+    meta["force_rule"]["force_scale"] = 2.0
+    lerobot_io.write_collection_meta(result.root, meta)
+    with pytest.raises(ValueError, match=r"another force rule: force_scale 2.0 \(the run: 5.0\)"):
+        load_offline((str(result.root),), env, config, ENV)
+    env.close()

@@ -31,6 +31,7 @@ import swrl_rlpd
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
+from swrl_rlpd.envs.articulated_env import EnvConfig
 from swrl_rlpd.envs.observation import FRAME_SIZE
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
@@ -379,6 +380,8 @@ def _record_collection(root: Path, config: CollectConfig, base, policy_factory, 
         case_keys=list(base.case_keys),
         controller=controller_name(policy_factory),
     )
+    if isinstance(getattr(base, "config", None), EnvConfig):  # what its force choices did (not for other envs)
+        meta["force_rule"] = schema.force_rule(base.config)
     # the command, and what it actually wrote (a stopped run writes fewer episodes than it asked for)
     meta["commands"] = list(meta.get("commands", [])) + [f"{command_line(config)}  # wrote {len(seeds)} episodes"]
     meta["seeds"] = list(meta.get("seeds", [])) + [int(s) for s in seeds]

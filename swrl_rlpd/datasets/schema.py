@@ -130,3 +130,18 @@ def n_force(collection_meta: dict) -> int:
     """K, the force choices a dataset's `action` encodes: as its meta/swrl_rlpd.json records it, else
     the env's default."""
     return int(collection_meta.get("n_force", len(EnvConfig().force_deltas)))
+
+
+FORCE_RULE_FIELDS = ("force_deltas", "force_scale", "initial_force", "max_force")
+
+
+def force_rule(config: EnvConfig) -> dict:
+    """What an `action.force` index did to the applied force when the dataset was recorded, as its
+    meta/swrl_rlpd.json records it (`recorded_force_rule` reads it back)."""
+    return {f: list(map(float, v)) if isinstance(v := getattr(config, f), tuple) else float(v) for f in FORCE_RULE_FIELDS}
+
+
+def recorded_force_rule(collection_meta: dict) -> dict:
+    """The force rule a dataset was recorded with: its metadata's, else the env's default (the
+    datasets recorded before the field existed, the shipped ones among them, ran with it)."""
+    return collection_meta.get("force_rule") or force_rule(EnvConfig())

@@ -43,8 +43,8 @@ def default_datasets(object_name: str, demonstrations: str, preset: str) -> tupl
 
 
 def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig, env_id: str) -> TensorDict:
-    """Every row of `datasets`, refused when they come from another object or act in another S_R
-    interface; R_SR relabelled as the run pays it, R the sum of both."""
+    """Every row of `datasets`, refused when they come from another object, another force rule or
+    act in another S_R interface; R_SR relabelled as the run pays it, R the sum of both."""
     object_name = str(env.unwrapped.object_name)
     if not datasets:
         raise ValueError(
@@ -52,11 +52,19 @@ def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig,
             "or set --offline-ratio-sk 0 --offline-ratio-sr 0"
         )
     for root in datasets:
-        recorded = read_collection_meta(root).get("object_name")
+        meta = read_collection_meta(root)
+        recorded = meta.get("object_name")
         if recorded and recorded != object_name:
             raise ValueError(
                 f"--dataset {root} holds {recorded} episodes, but --env {env_id} is the {object_name}: "
                 f"offline data must come from the env it is mixed into (datasets/{object_name}_manual)"
+            )
+        rule, wanted = schema.recorded_force_rule(meta), schema.force_rule(env_config)
+        if rule != wanted:
+            differ = ", ".join(f"{k} {rule[k]} (the run: {wanted[k]})" for k in wanted if rule[k] != wanted[k])
+            raise ValueError(
+                f"--dataset {root} was recorded with another force rule: {differ}; its force choices "
+                "would mean other forces here. Record demonstrations with this run's EnvConfig, or train with theirs"
             )
     data = load_many(datasets, base_observation_space(env.observation_space), env.action_space)
     if env_config.observe_force:
@@ -88,7 +96,7 @@ def base_observation_space(space: gym.spaces.Box) -> gym.spaces.Box:
 def with_force_slots(data: TensorDict, env_config: EnvConfig) -> TensorDict:
     """`data`'s windows with the force slots appended to every frame, as an env with
     `observe_force` and `env_config`'s force rule shows them along the recorded force choices (the
-    Manual datasets were recorded with the default rule, which every preset keeps)."""
+    rule was checked against the datasets' own in `load_offline`)."""
     episode = data[EPISODE_INDEX].numpy()
     start = np.ones(len(episode), dtype=bool)
     start[1:] = episode[1:] != episode[:-1]
