@@ -46,10 +46,6 @@ FRAME_HIGH = -FRAME_LOW
 APPLIED_FORCE = FRAME_SIZE  # the first force slot, when the env observes the force
 
 
-def frame_size(observe_force: bool, n_force: int) -> int:
-    return FRAME_SIZE + (1 + n_force if observe_force else 0)
-
-
 def frame_bounds(observe_force: bool, n_force: int) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) of one frame, float32, for an env with or without the force slots."""
     if not observe_force:
