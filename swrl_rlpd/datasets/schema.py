@@ -132,13 +132,15 @@ def n_force(collection_meta: dict) -> int:
     return int(collection_meta.get("n_force", len(EnvConfig().force_deltas)))
 
 
-FORCE_RULE_FIELDS = ("force_deltas", "force_scale", "initial_force", "max_force")
-
-
 def force_rule(config: EnvConfig) -> dict:
     """What an `action.force` index did to the applied force when the dataset was recorded, as its
     meta/swrl_rlpd.json records it (`recorded_force_rule` reads it back)."""
-    return {f: list(map(float, v)) if isinstance(v := getattr(config, f), tuple) else float(v) for f in FORCE_RULE_FIELDS}
+    return {
+        "force_deltas": [float(d) for d in config.force_deltas],
+        "force_scale": float(config.force_scale),
+        "initial_force": float(config.initial_force),
+        "max_force": float(config.max_force),
+    }
 
 
 def recorded_force_rule(collection_meta: dict) -> dict:
