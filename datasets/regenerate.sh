@@ -16,3 +16,6 @@ collect swrl_rlpd/Drawer-v0 5 drawer_manual
 # the exploratory demonstrations of the valves (policies/tilted.py; preset cpu-dagger-nocut-mid-tilted)
 collect swrl_rlpd/HandwheelValve-v0 50 handwheel_tilted --rule manual-nocut --demo-tilt 0.3
 collect swrl_rlpd/LeverValve-v0 50 lever_tilted --rule manual-nocut --demo-tilt 0.3
+# the Manual demonstrations of the valves under the paper's printed delta-F set (preset cpu-dagger-nocut-mid-target-sr4hz-paperforce)
+collect swrl_rlpd/HandwheelValve-v0 50 handwheel_paperforce --force-deltas paper
+collect swrl_rlpd/LeverValve-v0 50 lever_paperforce --force-deltas paper

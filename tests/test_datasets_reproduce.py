@@ -18,7 +18,8 @@ SHIPPED = sorted(p.name for p in SHIPPED_ROOT.iterdir() if (p / "meta" / "info.j
 
 
 def test_every_object_ships_a_dataset():
-    assert SHIPPED == ["door_manual", "drawer_manual", "handwheel_manual", "handwheel_tilted", "lever_manual", "lever_tilted"]
+    assert SHIPPED == ["door_manual", "drawer_manual", "handwheel_manual", "handwheel_paperforce", "handwheel_tilted",
+                       "lever_manual", "lever_paperforce", "lever_tilted"]
 
 
 @pytest.mark.parametrize("name", SHIPPED)

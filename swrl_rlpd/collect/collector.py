@@ -31,7 +31,7 @@ import swrl_rlpd
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
-from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, with_force_deltas
 from swrl_rlpd.envs.observation import FRAME_SIZE
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
@@ -59,6 +59,11 @@ class CollectConfig:
         metadata={"help": "the demonstrator's force rule: manual (the paper's Manual baseline) or manual-nocut "
                   "(the band rule without its near-limit cut)"},
     )
+    force_deltas: str = field(
+        default="authors",
+        metadata={"help": "the S_K delta-F choices the env runs with: authors (0.1 0 -0.1 -1, the env's default) "
+                  "or paper (the paper's printed 0.1 0 -0.1 1); the dataset's metadata records them"},
+    )
     demo_tilt: float = field(
         default=0.0,
         metadata={"help": "rad; above 0, each episode holds the S_R rotations at a tilt drawn uniformly within "
@@ -77,6 +82,13 @@ def demonstrator_for(config: CollectConfig):
     if config.demo_tilt > 0:
         return functools.partial(TiltedDemonstrator, max_tilt=config.demo_tilt, near_limit_cut=cut)
     return ManualPolicy if cut else functools.partial(ManualPolicy, near_limit_cut=False)
+
+
+def recordable_env_kwargs(env_kwargs: dict) -> dict:
+    """`env_kwargs` as JSON, an EnvConfig as its fields that differ from the defaults: what
+    `gym.make(env_id, **...)` takes back (the replay test, robomimic's env_args, Minari)."""
+    config = env_kwargs.get("config")
+    return {**env_kwargs, "config": changed_fields(config)} if isinstance(config, EnvConfig) else env_kwargs
 
 
 def controller_name(policy_factory) -> str:
@@ -228,7 +240,7 @@ def collect_episodes(
 
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
-    env_kwargs = dict(env_kwargs or {})
+    env_kwargs = with_force_deltas(dict(env_kwargs or {}), config.force_deltas)
     policy_factory = policy_factory or demonstrator_for(config)
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
@@ -279,6 +291,13 @@ def collect_episodes(
             raise ValueError(
                 f"--resume: {root} was collected by {recorded}, not {controller_name(policy_factory)}; "
                 "resume it with the --rule and --demo-tilt it was collected with"
+            )
+        recorded = schema.recorded_force_rule(lerobot_io.read_collection_meta(root))
+        if isinstance(getattr(base, "config", None), EnvConfig) and recorded != schema.force_rule(base.config):
+            env.close()
+            raise ValueError(
+                f"--resume: {root} was recorded with the force rule {recorded}, this env runs "
+                f"{schema.force_rule(base.config)}; resume it with the --force-deltas it was collected with"
             )
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
@@ -362,6 +381,7 @@ def command_line(config: CollectConfig) -> str:
         f"swrl-rlpd collect --env {config.env} --episodes {config.episodes} --out {lerobot_io.portable_path(config.out)} "
         f"--seed {config.seed} --workers {config.workers}"
         + (f" --rule {config.rule}" if config.rule != "manual" else "")
+        + (f" --force-deltas {config.force_deltas}" if config.force_deltas != "authors" else "")
         + (f" --demo-tilt {config.demo_tilt:g}" if config.demo_tilt else "")
         + (" --resume" if config.resume else "")
     )
@@ -371,7 +391,7 @@ def _record_collection(root: Path, config: CollectConfig, base, policy_factory, 
     meta = lerobot_io.read_collection_meta(root) if resuming else {}
     meta.update(
         env_id=config.env,
-        env_kwargs=env_kwargs,
+        env_kwargs=recordable_env_kwargs(env_kwargs),
         env_version=swrl_rlpd.__version__,
         object_name=str(base.object_name),
         task=lerobot_io.task_for(str(base.object_name)),

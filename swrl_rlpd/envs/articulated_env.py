@@ -12,6 +12,7 @@ loop turns into that acceleration. Observation, reward and info as ARCHITECTURE.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -59,11 +60,15 @@ _FRAME_LOW, _FRAME_HIGH = obs_layout.FRAME_LOW.astype(np.float64), obs_layout.FR
 assert STATE_SIZE == obs_layout.JOINT_VEL_ESTIMATE.start  # read_state fills every frame slot but the last
 
 
+# The S_K delta-F choices: the paper prints (0.1, 0, -0.1, 1); the authors' code uses -1, the large
+# decrease near joint limits, and so does the env by default. The paper's set is a named setting
+# (`collect --force-deltas paper`, preset `cpu-dagger-nocut-mid-target-sr4hz-paperforce`).
+FORCE_DELTA_SETS = {"authors": (0.1, 0.0, -0.1, -1.0), "paper": (0.1, 0.0, -0.1, 1.0)}
+
+
 @dataclass
 class EnvConfig:
-    # S_K action: delta-F choices. The paper prints (0.1, 0, -0.1, 1); the authors' code uses -1,
-    # the large decrease near joint limits, and so do we.
-    force_deltas: tuple[float, ...] = (0.1, 0.0, -0.1, -1.0)
+    force_deltas: tuple[float, ...] = FORCE_DELTA_SETS["authors"]  # S_K action: the delta-F choices
     force_scale: float = 5.0  # newtons per unit of delta F, applied once per policy step
     initial_force: float = 0.0  # N at the start of the articulation phase
     max_force: float = 150.0  # N; about what the 70 N-per-finger grasp can hold by friction
@@ -120,6 +125,39 @@ class EnvConfig:
     render_height: int = 360
 
 
+def env_config_from(value: "EnvConfig | dict | None") -> EnvConfig:
+    """An EnvConfig from itself, None (the defaults) or a mapping of fields (as `changed_fields` and a
+    dataset's metadata write them), so that `gym.make(env_id, **recorded_env_kwargs)` rebuilds the env."""
+    if value is None or isinstance(value, EnvConfig):
+        return value or EnvConfig()
+    known = {f.name for f in dataclasses.fields(EnvConfig)}
+    unknown = sorted(set(value) - known)
+    if unknown:
+        raise ValueError(f"config: unknown EnvConfig fields {unknown}; valid fields: {sorted(known)}")
+    return EnvConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in value.items()})
+
+
+def changed_fields(config: EnvConfig) -> dict:
+    """The fields of `config` that differ from the defaults, as JSON values (`env_config_from` reads them)."""
+    default, out = EnvConfig(), {}
+    for f in dataclasses.fields(EnvConfig):
+        value = getattr(config, f.name)
+        if value != getattr(default, f.name):
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def with_force_deltas(env_kwargs: dict, name: str) -> dict:
+    """`env_kwargs` whose EnvConfig runs the named delta-F set (`--force-deltas` of collect and eval);
+    the default set leaves them as given."""
+    if name not in FORCE_DELTA_SETS:
+        raise ValueError(f"--force-deltas must be one of {', '.join(FORCE_DELTA_SETS)}, got {name!r}")
+    if name == "authors":
+        return env_kwargs
+    return {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")),
+                                                        force_deltas=FORCE_DELTA_SETS[name])}
+
+
 def _controller_class(name: str):
     if name == "cpp":
         from swrl_rlpd.envs.controller import HybridController
@@ -138,10 +176,10 @@ SR_ACTIONS = ("acceleration", "target")
 class ArticulatedEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
 
-    def __init__(self, object_name: str, render_mode: str | None = None, config: EnvConfig | None = None):
+    def __init__(self, object_name: str, render_mode: str | None = None, config: EnvConfig | dict | None = None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.config = config = EnvConfig() if config is None else config
+        self.config = config = env_config_from(config)
         if len(config.force_deltas) < 1 or config.policy_ticks < 1:
             raise ValueError("EnvConfig needs at least one force delta and policy_ticks >= 1")
         if config.sr_alive not in SR_ALIVE_MODES:

@@ -19,11 +19,12 @@ from pathlib import Path
 import gymnasium as gym
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
+from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, with_force_deltas
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
 from swrl_rlpd.executor import BackendConfig
-from swrl_rlpd.methods import BY_NAME, NAMES, PLANNED_NAMES
+from swrl_rlpd.methods import BY_NAME, NAMES, PLANNED_NAMES, RULE_NAMES
 from swrl_rlpd.planning import baseline_module
 from swrl_rlpd.planning.options import PlanOptions
 
@@ -79,7 +80,11 @@ def _run(args: argparse.Namespace) -> int:
             "or pass --checkpoint"
         )
     spec = PolicySpec(args.method, args.env, checkpoint, stochastic=args.stochastic)
-    result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend)
+    if args.force_deltas != "authors" and args.method not in RULE_NAMES:
+        raise ValueError(f"--force-deltas is for the rule methods ({', '.join(RULE_NAMES)}): --method "
+                         f"{args.method} acts with the delta-F set its checkpoint was trained with")
+    result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend,
+                             env_kwargs=with_force_deltas({}, args.force_deltas))
     print(json.dumps(result["summary"]))
     print(f"results: {run / 'eval' / name / spec.label}")
     return 0
@@ -100,5 +105,8 @@ def register(subparsers) -> None:
     parser.add_argument("--stochastic", action="store_true",
                         help="RL methods sample their actions (seeded per case) instead of the mode; "
                              "results go to <method>-stochastic/")
+    parser.add_argument("--force-deltas", default="authors", choices=tuple(FORCE_DELTA_SETS),
+                        help="the rule methods' delta-F set: authors (0.1 0 -0.1 -1, the env's default) or paper "
+                             "(the paper's printed 0.1 0 -0.1 1); an RL checkpoint acts with its own (default: authors)")
     add_dataclass_args(parser, PlanOptions)  # --method cbirrt only
     parser.set_defaults(func=_run)

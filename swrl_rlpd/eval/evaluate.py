@@ -191,11 +191,12 @@ def read_results(folder: str | Path) -> dict:
     return json.loads(path.read_text())
 
 
-def _write(folder: Path, spec: PolicySpec, cases: list[dict], per_case: list[dict], traces: list[dict], summary: dict) -> None:
+def _write(folder: Path, spec: PolicySpec, env: dict, cases: list[dict], per_case: list[dict], traces: list[dict],
+           summary: dict) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     save_cases(folder / "cases.json", summary["object"], cases)
     (folder / "traces.json").write_text(json.dumps(traces) + "\n")
-    results = {"spec": asdict(spec), "summary": summary, "per_case": per_case}
+    results = {"spec": asdict(spec), "env": env, "summary": summary, "per_case": per_case}
     (folder / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     with open(folder / "per_case.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=["case"] + list(per_case[0]))
@@ -225,10 +226,15 @@ def evaluate_method(
 ) -> dict:
     """Evaluate `spec` on `cases` (on `backend`), compute RMP against Manual on the same cases,
     write the folder."""
+    from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields
+
     env_kwargs = env_kwargs or {}
     probe = gym.make(spec.env_id, **policy_env_kwargs(spec, env_kwargs))
     name = object_name(probe)
     make_policy(spec, probe)  # a bad checkpoint fails here, not in a pool initializer (which respawns)
+    # the EnvConfig fields the episodes ran with that differ from the defaults (the force set, a
+    # checkpoint's S_R interface), so that a results file says which task it measured
+    env_fields = changed_fields(probe.unwrapped.config) if isinstance(getattr(probe.unwrapped, "config", None), EnvConfig) else {}
     probe.close()
     cases = [make_case(get_object(name), case) for case in cases]  # the form cases.json stores
     per_case, traces = evaluate_cases(spec, cases, workers, seed, env_kwargs, backend)
@@ -241,7 +247,7 @@ def evaluate_method(
         case_metrics["rmp"] = float(value)
     summary = metrics.aggregate(per_case, manual)
     summary.update(object=name, method=spec.method, seed=seed, stochastic=spec.stochastic)
-    _write(eval_dir(run, name, spec.label), spec, cases, per_case, traces, summary)
+    _write(eval_dir(run, name, spec.label), spec, env_fields, cases, per_case, traces, summary)
     return {"summary": summary, "per_case": per_case}
 
 

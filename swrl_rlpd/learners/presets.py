@@ -54,6 +54,8 @@
   every 25 or 50 env steps and the S_R discount 0.998 per env step (`action_repeat`, `gamma`).
 - `cpu-dagger-nocut-mid-target-sr4hz-forceobs`: `-sr4hz` with the applied force and the last S_K
   action in every observation frame (a task variant, `EnvConfig.observe_force`).
+- `cpu-dagger-nocut-mid-target-sr4hz-paperforce`: `-sr4hz` with the paper's printed delta-F set
+  (0.1, 0, -0.1, 1) and the demonstrations recorded under it (`datasets/<object>_paperforce`).
 
 `agent_config_for(preset, **overrides)` is the shared TQC config; `policy_overrides(run)` the
 per-policy fields (the preset's `policies`, then the `--sk-*` / `--sr-*` flags of the run config);
@@ -63,6 +65,7 @@ flags), which its checkpoint records so that evaluation acts through the same S_
 
 from __future__ import annotations
 
+from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS
 from swrl_rlpd.learners.tqc import TQCConfig
 
 PRESETS: dict[str, dict] = {
@@ -365,6 +368,17 @@ PRESETS["cpu-dagger-nocut-mid-target-sr2hz"] = {
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz-forceobs"] = {
     **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
     "env": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["env"], "observe_force": True},
+}
+
+# The named task variant with the paper's printed delta-F set (0.1, 0, -0.1, 1) instead of the
+# authors' (0.1, 0, -0.1, -1) (issue: the force policy, its cause 2): a large increase in place of the
+# large decrease. The Manual rule has no large decrease then (its near-limit cut is the -0.1 step) and
+# never picks the +1, and the demonstrations mixed in are recorded under the same set
+# (datasets/<object>_paperforce: the offline data comes from the env it is mixed into).
+PRESETS["cpu-dagger-nocut-mid-target-sr4hz-paperforce"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
+    "env": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["env"], "force_deltas": FORCE_DELTA_SETS["paper"]},
+    "demonstrations": "paperforce",
 }
 
 DAGGER_RULES = ("manual", "manual-nocut")

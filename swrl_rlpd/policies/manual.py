@@ -21,17 +21,20 @@ from swrl_rlpd.envs.observation import JOINT_VEL_ESTIMATE, Q_NORM
 
 
 def force_choice_indices(force_deltas) -> dict[str, int]:
-    """Indices of the four delta-F choices by role: up (+dF), hold (0), down (-dF), cut (large -)."""
+    """Indices of the delta-F choices by role: up (the smallest +dF), hold (0), down (the smallest
+    -dF) and cut (the largest decrease). Under the paper's printed set (0.1, 0, -0.1, 1) there is no
+    large decrease, so the cut is the -dF step, and the rule never picks the large increase."""
     deltas = np.asarray(force_deltas, dtype=float)
+    positives = np.flatnonzero(deltas > 0)
     negatives = np.flatnonzero(deltas < 0)
     zeros = np.flatnonzero(deltas == 0)
-    if deltas.max() <= 0 or len(zeros) != 1 or len(negatives) < 2:
+    if len(positives) < 1 or len(zeros) != 1 or len(negatives) < 1:
         raise ValueError(
-            f"force_deltas {tuple(force_deltas)} must hold one positive step, one 0 and two negative "
-            "steps (a small -dF and a large decrease), e.g. (0.1, 0, -0.1, -1)"
+            f"force_deltas {tuple(force_deltas)} must hold a positive step, one 0 and a negative step, "
+            "e.g. the authors' (0.1, 0, -0.1, -1) or the paper's (0.1, 0, -0.1, 1)"
         )
     return {
-        "up": int(np.argmax(deltas)),
+        "up": int(positives[np.argmin(deltas[positives])]),
         "hold": int(zeros[0]),
         "down": int(negatives[np.argmax(deltas[negatives])]),
         "cut": int(np.argmin(deltas)),
