@@ -1,7 +1,8 @@
 """The paper's printed delta-F set (0.1, 0, -0.1, 1) as a named task setting beside the authors'
 (0.1, 0, -0.1, -1), the env's default: the Manual rule's roles under it, collection under it
 (`collect --force-deltas paper`, recorded and kept on resume), and the preset
-`cpu-dagger-nocut-mid-target-sr4hz-paperforce`, which mixes in only demonstrations of its own set."""
+`cpu-dagger-nocut-mid-target-sr4hz-paperforce`, which mixes in only demonstrations of its own set;
+and what a uniform random force policy does to the force under each set."""
 
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from swrl_rlpd.policies.manual import ManualPolicy, force_choice_indices
 ENV = "swrl_rlpd/HandwheelValve-v0"
 PRESET = "cpu-dagger-nocut-mid-target-sr4hz-paperforce"
 PAPER = FORCE_DELTA_SETS["paper"]
+ENV_IDS = {"handwheel": ENV, "lever": "swrl_rlpd/LeverValve-v0", "door": "swrl_rlpd/Door-v0", "drawer": "swrl_rlpd/Drawer-v0"}
 
 
 def test_the_manual_rule_under_the_papers_set_steps_by_a_tenth_and_cuts_with_its_one_decrease():
@@ -100,3 +102,24 @@ def test_eval_runs_the_manual_rule_under_the_papers_set_and_records_it(tmp_path,
     # an RL checkpoint acts with the set it was trained with
     assert main([*args[:-1], "swrl", "--checkpoint", str(run), "--force-deltas", "paper"]) == 2
     assert "--force-deltas is for the rule methods (manual, manual-nocut)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["handwheel", "lever", "door", "drawer"])
+def test_a_random_force_policy_keeps_the_force_up_under_the_papers_set_and_drains_it_under_the_authors(name):
+    # the issue's cause 2 (results/random_force_drift/): uniform random force choices, S_R held at 0,
+    # over the first 80 policy steps of the object's default case
+    mean_force = {}
+    for set_name, deltas in FORCE_DELTA_SETS.items():
+        env = gym.make(ENV_IDS[name], config=EnvConfig(randomise=False, force_deltas=deltas))
+        rng = np.random.default_rng(0)
+        env.reset(seed=0)
+        forces = []
+        for _ in range(80):
+            action = {"force": int(rng.integers(len(deltas))), "redundant": np.zeros(env.unwrapped.n_redundant, np.float32)}
+            _, _, terminated, truncated, info = env.step(action)
+            forces.append(info["force"])
+            if terminated or truncated:
+                break
+        env.close()
+        mean_force[set_name] = float(np.mean(forces))
+    assert mean_force["authors"] < 1.0 < 10.0 < mean_force["paper"], mean_force
