@@ -128,8 +128,10 @@ class EnvConfig:
 def env_config_from(value: "EnvConfig | dict | None") -> EnvConfig:
     """An EnvConfig from itself, None (the defaults) or a mapping of fields (as `changed_fields` and a
     dataset's metadata write them), so that `gym.make(env_id, **recorded_env_kwargs)` rebuilds the env."""
-    if value is None or isinstance(value, EnvConfig):
-        return value or EnvConfig()
+    if value is None:
+        return EnvConfig()
+    if isinstance(value, EnvConfig):
+        return value
     known = {f.name for f in dataclasses.fields(EnvConfig)}
     unknown = sorted(set(value) - known)
     if unknown:
