@@ -19,6 +19,7 @@ from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, EnvConfig
+from swrl_rlpd.envs.registration import ENV_ID_OF
 from swrl_rlpd.envs.observation import Q_NORM
 from swrl_rlpd.learners.offline_data import default_datasets, load_offline
 from swrl_rlpd.learners.presets import demonstrations_for, env_settings_for
@@ -28,7 +29,6 @@ from swrl_rlpd.policies.manual import ManualPolicy, force_choice_indices
 ENV = "swrl_rlpd/HandwheelValve-v0"
 PRESET = "cpu-dagger-nocut-mid-target-sr4hz-paperforce"
 PAPER = FORCE_DELTA_SETS["paper"]
-ENV_IDS = {"handwheel": ENV, "lever": "swrl_rlpd/LeverValve-v0", "door": "swrl_rlpd/Door-v0", "drawer": "swrl_rlpd/Drawer-v0"}
 
 
 def test_the_manual_rule_under_the_papers_set_steps_by_a_tenth_and_cuts_with_its_one_decrease():
@@ -110,7 +110,7 @@ def test_a_random_force_policy_keeps_the_force_up_under_the_papers_set_and_drain
     # over the first 80 policy steps of the object's default case
     mean_force = {}
     for set_name, deltas in FORCE_DELTA_SETS.items():
-        env = gym.make(ENV_IDS[name], config=EnvConfig(randomise=False, force_deltas=deltas))
+        env = gym.make(ENV_ID_OF[name], config=EnvConfig(randomise=False, force_deltas=deltas))
         rng = np.random.default_rng(0)
         env.reset(seed=0)
         forces = []
