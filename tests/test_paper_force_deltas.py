@@ -19,8 +19,8 @@ from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
 from swrl_rlpd.datasets import lerobot_io, schema
 from swrl_rlpd.datasets.shipped import shipped_dataset
 from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, EnvConfig
-from swrl_rlpd.envs.registration import ENV_ID_OF
 from swrl_rlpd.envs.observation import Q_NORM
+from swrl_rlpd.envs.registration import ENV_ID_OF
 from swrl_rlpd.learners.offline_data import default_datasets, load_offline
 from swrl_rlpd.learners.presets import demonstrations_for, env_settings_for
 from swrl_rlpd.learners.swrl_config import SwRLConfig
