@@ -147,3 +147,17 @@ def test_the_utd2_preset_doubles_only_the_critic_steps_and_its_trainer_draws_two
     trainer.train()
     steps = {name: int(opt.state_dict()["state"][0]["step"]) for name, opt in trainer.agents["sr"].optimizers.items()}
     assert trainer.updates["sr"] == steps["actor"] > 0 and steps["critic"] == 2 * steps["actor"]
+
+
+def test_the_critics5_preset_changes_only_the_ensemble_size_and_its_agents_build_five_critics(tmp_path):
+    five, three = agent_config_for("cpu-dagger-nocut-mid-target-sr4hz-critics5"), agent_config_for("cpu-dagger-nocut-mid-target-sr4hz")
+    assert five.n_critics == 5 and three.n_critics == 3
+    assert {**vars(five), "n_critics": 3} == vars(three)
+    without_agent = {name: {k: v for k, v in PRESETS[name].items() if k != "agent"}
+                     for name in ("cpu-dagger-nocut-mid-target-sr4hz-critics5", "cpu-dagger-nocut-mid-target-sr4hz")}
+    assert without_agent["cpu-dagger-nocut-mid-target-sr4hz-critics5"] == without_agent["cpu-dagger-nocut-mid-target-sr4hz"]
+    config = SwRLConfig(env=ENV, steps=1, out=str(tmp_path / "run"), quiet=True, preset="cpu-dagger-nocut-mid-target-sr4hz-critics5")
+    trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset, **{**TINY, "n_critics": five.n_critics}))
+    for agent in trainer.agents.values():  # every EnsembleLinear of both policies' critics holds 5 members
+        members = {m.weight.shape[0] for m in agent.loss.critic.heads if hasattr(m, "weight") and m.weight.dim() == 3}
+        assert members == {5}

@@ -52,6 +52,8 @@
   steps (10 Hz) and holding its acceleration in between (`action_repeat` 10; 10-step transitions).
 - `cpu-dagger-nocut-mid-target-sr4hz`, `-target-sr2hz`: `-target` with the S_R pose target decided
   every 25 or 50 env steps and the S_R discount 0.998 per env step (`action_repeat`, `gamma`).
+- `cpu-dagger-nocut-mid-target-sr4hz-critics5`: `-sr4hz` with 5 critics per policy (TQC's ensemble)
+  instead of 3.
 - `cpu-dagger-nocut-mid-target-sr4hz-forceobs`: `-sr4hz` with the applied force and the last S_K
   action in every observation frame (a task variant, `EnvConfig.observe_force`).
 - `cpu-dagger-nocut-mid-target-sr4hz-paperforce`: `-sr4hz` with the paper's printed delta-F set
@@ -353,6 +355,14 @@ PRESETS["cpu-dagger-nocut-mid-target-sr4hz-gamma99"] = {
     **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
     "policies": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"],
                  "sr": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["policies"]["sr"], "gamma": 0.99}},
+}
+# The named learner variant with TQC's own ensemble size (issue: the force policy, "ensemble settings
+# chosen by measurement"): `-sr4hz` with 5 critics per policy instead of 3, as TQC's paper and the
+# `paper` preset have them, dropping 2 of each critic's 25 quantiles as before (10 of 125, the same
+# share as 6 of 75), so that only the ensemble's size changes.
+PRESETS["cpu-dagger-nocut-mid-target-sr4hz-critics5"] = {
+    **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
+    "agent": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["agent"], "n_critics": 5},
 }
 PRESETS["cpu-dagger-nocut-mid-target-sr2hz"] = {
     **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
