@@ -359,7 +359,10 @@ PRESETS["cpu-dagger-nocut-mid-target-sr4hz-gamma99"] = {
 # The named learner variant with TQC's own ensemble size (issue: the force policy, "ensemble settings
 # chosen by measurement"): `-sr4hz` with 5 critics per policy instead of 3, as TQC's paper and the
 # `paper` preset have them, dropping 2 of each critic's 25 quantiles as before (10 of 125, the same
-# share as 6 of 75), so that only the ensemble's size changes.
+# share as 6 of 75), so that only the ensemble's size changes. Measured (handwheel seed 0, 100k env
+# steps, results/handwheel_cpu_dagger_nocut_mid_target_100k/): level, +13.3 % (-0.3 +- 1.1 % against
+# `-sr4hz`'s three seeds, paired), +0.8 +- 1.8 % above its S_K half, 28 env steps/s alone against 33
+# with 3 critics; kept as a setting, the CPU presets keep 3.
 PRESETS["cpu-dagger-nocut-mid-target-sr4hz-critics5"] = {
     **PRESETS["cpu-dagger-nocut-mid-target-sr4hz"],
     "agent": {**PRESETS["cpu-dagger-nocut-mid-target-sr4hz"]["agent"], "n_critics": 5},
