@@ -15,6 +15,7 @@ from tiny_agent import TINY
 
 from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.shipped import shipped_dataset
+from swrl_rlpd.learners.networks import EnsembleLinear
 from swrl_rlpd.learners.presets import PRESETS, agent_config_for, policy_overrides
 from swrl_rlpd.learners.swrl import SwRLTrainer
 from swrl_rlpd.learners.swrl_config import SwRLConfig
@@ -157,7 +158,8 @@ def test_the_critics5_preset_changes_only_the_ensemble_size_and_its_agents_build
                      for name in ("cpu-dagger-nocut-mid-target-sr4hz-critics5", "cpu-dagger-nocut-mid-target-sr4hz")}
     assert without_agent["cpu-dagger-nocut-mid-target-sr4hz-critics5"] == without_agent["cpu-dagger-nocut-mid-target-sr4hz"]
     config = SwRLConfig(env=ENV, steps=1, out=str(tmp_path / "run"), quiet=True, preset="cpu-dagger-nocut-mid-target-sr4hz-critics5")
-    trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset, **{**TINY, "n_critics": five.n_critics}))
-    for agent in trainer.agents.values():  # every EnsembleLinear of both policies' critics holds 5 members
-        members = {m.weight.shape[0] for m in agent.loss.critic.heads if hasattr(m, "weight") and m.weight.dim() == 3}
+    small_but_the_ensemble = {k: v for k, v in TINY.items() if k != "n_critics"}  # the preset's 5 must reach the agents
+    trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset, **small_but_the_ensemble))
+    for agent in trainer.agents.values():
+        members = {m.weight.shape[0] for m in agent.loss.critic.heads if isinstance(m, EnsembleLinear)}
         assert members == {5}
