@@ -114,6 +114,12 @@ class EnvConfig:
     # rad or m below the object joint's upper (opening) limit that counts as the task done
     object_limit_tolerance: float = 0.01
     time_limit: float | None = None  # seconds of articulation; None: the object's default
+    # The object joint's viscous damping in every episode (N m s on a hinge, N s/m on a slide),
+    # instead of the case's; None keeps the case's. A named task setting for the door: at the authors'
+    # 1 N m s one 0.5 N force step moves the door's speed by more than its 0.1-0.15 rad/s band, and
+    # the Manual rule holds the band in 13 % of its steps; with a door closer's 50 N m s, in 64 %
+    # (docs/objects.md "Door damping").
+    object_damping: float | None = None
     # reset
     randomise: bool = True  # draw a case per episode; False: the object's default case
     pregrasp_distance: float = 0.06  # m back from the grasp along the approach direction
@@ -188,6 +194,8 @@ class ArticulatedEnv(gym.Env):
             raise ValueError(f"EnvConfig.sr_alive must be one of {', '.join(SR_ALIVE_MODES)}, got {config.sr_alive!r}")
         if config.sr_action not in SR_ACTIONS:
             raise ValueError(f"EnvConfig.sr_action must be one of {', '.join(SR_ACTIONS)}, got {config.sr_action!r}")
+        if config.object_damping is not None and not (math.isfinite(config.object_damping) and config.object_damping >= 0):
+            raise ValueError(f"EnvConfig.object_damping must be None or a finite damping >= 0, got {config.object_damping!r}")
         self._sr_targets = config.sr_action == "target"
         self._controller_cls = _controller_class(config.controller)
         self.decl = get_object(object_name)
@@ -249,6 +257,8 @@ class ArticulatedEnv(gym.Env):
 
     def _set_up(self, case: dict) -> bool:
         """Build, grasp and start the articulation phase; True if the start is usable."""
+        if self.config.object_damping is not None:
+            case = {**case, "damping": float(self.config.object_damping)}
         self.case = case
         self._build(case)
         self._grasp(case)

@@ -19,7 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
-from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, with_force_deltas
+from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, env_config_from, with_force_deltas
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
@@ -83,8 +83,15 @@ def _run(args: argparse.Namespace) -> int:
     if args.force_deltas != "authors" and args.method not in RULE_NAMES:
         raise ValueError(f"--force-deltas is for the rule methods ({', '.join(RULE_NAMES)}): --method "
                          f"{args.method} acts with the delta-F set its checkpoint was trained with")
+    env_kwargs = with_force_deltas({}, args.force_deltas)
+    if args.object_damping is not None:
+        if args.method not in RULE_NAMES:
+            raise ValueError(f"--object-damping is for the rule methods ({', '.join(RULE_NAMES)}): --method "
+                             f"{args.method} is evaluated with the damping its checkpoint was trained with")
+        env_kwargs = {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")),
+                                                                  object_damping=args.object_damping)}
     result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend,
-                             env_kwargs=with_force_deltas({}, args.force_deltas))
+                             env_kwargs=env_kwargs)
     print(json.dumps(result["summary"]))
     print(f"results: {run / 'eval' / name / spec.label}")
     return 0
@@ -108,5 +115,9 @@ def register(subparsers) -> None:
     parser.add_argument("--force-deltas", default="authors", choices=tuple(FORCE_DELTA_SETS),
                         help="the rule methods' delta-F set: authors (0.1 0 -0.1 -1, the env's default) or paper "
                              "(the paper's printed 0.1 0 -0.1 1); an RL checkpoint acts with its own (default: authors)")
+    parser.add_argument("--object-damping", type=float, default=None,
+                        help="the rule methods' object joint damping in every episode, N m s or N s/m "
+                             "(EnvConfig.object_damping; the door's task setting, e.g. 50); an RL checkpoint "
+                             "runs with its own, and so does the Manual reference of its RMP")
     add_dataclass_args(parser, PlanOptions)  # --method cbirrt only
     parser.set_defaults(func=_run)

@@ -205,13 +205,38 @@ def _write(folder: Path, spec: PolicySpec, env: dict, cases: list[dict], per_cas
             writer.writerow({"case": i, **row})
 
 
+# EnvConfig fields that change the task's physics, not how a policy acts: Manual, the reference of
+# every RMP, must run with the same values as the method it is compared with
+TASK_FIELDS = ("object_damping",)
+
+
+def task_settings(env_fields: dict) -> dict:
+    return {k: env_fields[k] for k in TASK_FIELDS if k in env_fields}
+
+
+def with_task_settings(env_kwargs: dict, env_fields: dict) -> dict:
+    """`env_kwargs` with the task physics of `env_fields` (a method's episodes) laid over its config."""
+    from swrl_rlpd.envs.articulated_env import env_config_from
+
+    settings = task_settings(env_fields)
+    if not settings:
+        return env_kwargs
+    return {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")), **settings)}
+
+
 def manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict,
                    backend: BackendConfig | None) -> list[dict]:
-    """Manual's per-case metrics on `cases`: from RUN/eval/<object>/manual/ when it holds these cases,
-    else evaluated there now (the RMP's reference for every other method, the planner's too)."""
+    """Manual's per-case metrics on `cases` in the task of `env_kwargs`: from RUN/eval/<object>/manual/
+    when it holds these cases in that task, else evaluated there now (the RMP's reference for every
+    other method, the planner's too)."""
+    from swrl_rlpd.envs.articulated_env import changed_fields, env_config_from
+
     folder = eval_dir(run, name, "manual")
+    wanted = task_settings(changed_fields(env_config_from(env_kwargs.get("config"))))
     if (folder / "results.json").exists() and load_cases(folder / "cases.json", name) == cases:
-        return read_results(folder)["per_case"]
+        stored = read_results(folder)
+        if task_settings(stored.get("env", {})) == wanted:
+            return stored["per_case"]
     return evaluate_method(run, PolicySpec("manual", env_id), cases, workers, seed, env_kwargs, backend)["per_case"]
 
 
@@ -241,7 +266,8 @@ def evaluate_method(
     if spec.method == "manual":
         manual = per_case
     else:
-        manual = manual_results(Path(run), spec.env_id, name, cases, workers, seed, env_kwargs, backend)
+        manual = manual_results(Path(run), spec.env_id, name, cases, workers, seed,
+                                with_task_settings(env_kwargs, env_fields), backend)
     theta_manual = np.array([c["articulated"] for c in manual])
     for case_metrics, value in zip(per_case, metrics.rmp([c["articulated"] for c in per_case], theta_manual)):
         case_metrics["rmp"] = float(value)

@@ -1,6 +1,6 @@
 """The Manual demonstrations as the SwRL trainers' offline rows: which datasets a run mixes in by
 default, what share of each batch they fill, and loading them checked against the env they are
-mixed into (its object, its S_R action meaning) with R_SR relabelled to the run's `sr_alive`, and,
+mixed into (its object, its joint damping, its S_R action meaning) with R_SR relabelled to the run's `sr_alive`, and,
 for an env that observes the force, its force slots rebuilt from the recorded force choices."""
 
 from __future__ import annotations
@@ -65,6 +65,13 @@ def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig,
             raise ValueError(
                 f"--dataset {root} was recorded with another force rule: {differ}; its force choices "
                 "would mean other forces here. Record demonstrations with this run's EnvConfig, or train with theirs"
+            )
+        damping = ((meta.get("env_kwargs") or {}).get("config") or {}).get("object_damping")
+        if damping != env_config.object_damping:
+            raise ValueError(
+                f"--dataset {root} was recorded with object_damping {damping} and the run has "
+                f"{env_config.object_damping}: offline data must come from the env it is mixed into. Record "
+                "demonstrations with this run's damping, or train without --object-damping"
             )
     data = load_many(datasets, base_observation_space(env.observation_space), env.action_space)
     if env_config.observe_force:

@@ -444,10 +444,10 @@ def sr_alive_for(run) -> str:
 
 def env_settings_for(run) -> dict:
     """The `EnvConfig` fields a run trains with: the preset's `env`, then the run's
-    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`, `sr_action`, `observe_force`); the rest
-    stay the defaults."""
+    flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`, `sr_action`, `observe_force`,
+    `object_damping`); the rest stay the defaults."""
     out = {"sr_alive": sr_alive_for(run), **PRESETS[run.preset].get("env", {})}
-    for field in ("sr_action", "observe_force"):
+    for field in ("sr_action", "observe_force", "object_damping"):
         if getattr(run, field, None) is not None:
             out[field] = getattr(run, field)
     for field in ("max_rot_offset", "max_trans_offset"):

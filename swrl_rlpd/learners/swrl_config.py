@@ -112,6 +112,11 @@ class SwRLConfig:
                                          "(EnvConfig.observe_force; the offline rows' slots are rebuilt from their force "
                                          "choices); default from the preset, else off (the paper's frame)"}
     )
+    object_damping: Optional[float] = dataclasses.field(
+        default=None, metadata={"help": "the object joint's damping in every episode, N m s or N s/m (EnvConfig."
+                                         "object_damping; the door's task setting, e.g. 50: a door closer); default: "
+                                         "the case's; its checkpoints are evaluated with it"}
+    )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "online rows per policy (default: --steps, so every online step stays, as in "

@@ -48,7 +48,7 @@ SUMMARY = "train_summary.json"
 CONFIG_FILE = "compare_config.json"
 # settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
 # cases may change: those are detected per run)
-FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs", "vanilla_bc_rows")
+FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs", "vanilla_bc_rows", "object_damping")
 # presets whose networks want a GPU (learners/presets.py: `paper` is ~740 ms per update on a CPU)
 GPU_PRESETS = ("paper",)
 
@@ -88,6 +88,12 @@ class CompareConfig:
         metadata={"help": "the vanilla baseline's cloning rows, 'offline' or 'all' (its force coordinate toward the "
                   "Manual rule on every row, as the dagger presets label S_K; see train swrl --vanilla-bc-rows)"},
     )
+    object_damping: Optional[float] = dataclasses.field(
+        default=None,
+        metadata={"help": "the object joint's damping in every episode of every method, Manual included "
+                  "(EnvConfig.object_damping, N m s or N s/m; the door's task setting, e.g. 50: a door closer); "
+                  "default: the cases' own"},
+    )
     parallel_learners: Optional[bool] = dataclasses.field(
         default=None,
         metadata={"help": "SwRL's two policies update in two threads (default: when --jobs is 1, so the "
@@ -112,6 +118,14 @@ class CompareConfig:
 
             if self.vanilla_bc_rows not in BC_ROWS:
                 raise ValueError(f"--vanilla-bc-rows {self.vanilla_bc_rows!r}: use one of {', '.join(BC_ROWS)}")
+        if self.object_damping is not None:
+            if not self.object_damping >= 0:
+                raise ValueError(f"--object-damping must be >= 0, got {self.object_damping}")
+            unequal = [m for m in self.methods if m == "bc" or m in PLANNED_NAMES]
+            if unequal:
+                raise ValueError(f"--object-damping: {', '.join(unequal)} would not see it (BC learns from the "
+                                 "shipped demonstrations, recorded at the cases' damping; the planner plans "
+                                 "without it); leave them out of --methods")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
 
@@ -187,6 +201,7 @@ def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str,
         env=ENV_ID_OF[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
         parallel_learners=_parallel_learners(config), vanilla_bc_rows=config.vanilla_bc_rows,
+        object_damping=config.object_damping,
     )
     summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
@@ -227,6 +242,16 @@ def _newest_mtime(path: Path) -> float:
     return max((p.stat().st_mtime for p in path.rglob("*") if p.is_file()), default=0.0)
 
 
+def compared_env_kwargs(config: CompareConfig) -> dict:
+    """The env every method is evaluated in: the task settings of the comparison (a learned method's
+    checkpoint lays its own S_R interface over them, evaluate.policy_env_kwargs)."""
+    if config.object_damping is None:
+        return {}
+    from swrl_rlpd.envs.articulated_env import EnvConfig
+
+    return {"config": EnvConfig(object_damping=config.object_damping)}
+
+
 def evaluate_object(config: CompareConfig, object_name: str, backend: BackendConfig | None = None) -> list[Path]:
     """Evaluate Manual and every method on the object's cases; returns their run folders."""
     from swrl_rlpd.envs.cases import make_case
@@ -239,8 +264,10 @@ def evaluate_object(config: CompareConfig, object_name: str, backend: BackendCon
     cases = [make_case(decl, c) for c in parse_cases(config.cases, object_name, config.case_seed)]
     manual_run = Path(config.out) / object_name / "manual"
     manual = eval_dir(manual_run, object_name, "manual")
+    env_kwargs = compared_env_kwargs(config)
     if not _up_to_date(manual, cases, object_name, None):
-        evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed, backend=backend)
+        evaluate_method(manual_run, PolicySpec("manual", env_id), cases, config.workers, config.seed, backend=backend,
+                        env_kwargs=env_kwargs)
     runs = []
     for method in config.methods:
         run = Path(config.out) / object_name / method
@@ -255,7 +282,7 @@ def evaluate_object(config: CompareConfig, object_name: str, backend: BackendCon
             shutil.copytree(manual, eval_dir(run, object_name, "manual"), dirs_exist_ok=True)
             tqdm.write(f"[compare] evaluating {method} on {len(cases)} {object_name} cases")
             evaluate_method(run, PolicySpec(method, env_id, str(checkpoint)), cases, config.workers, config.seed,
-                            backend=backend)
+                            backend=backend, env_kwargs=env_kwargs)
         runs.append(run)
     # last: of the identical Manual evaluations the report lists the last folder's, so Manual's row
     # links to its own folder, not to a method's copy
