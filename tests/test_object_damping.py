@@ -95,3 +95,19 @@ def test_a_training_run_records_its_damping_for_its_evaluation():
 
     assert env_settings_for(SwRLConfig(env="swrl_rlpd/Door-v0", object_damping=DOOR_CLOSER))["object_damping"] == DOOR_CLOSER
     assert "object_damping" not in env_settings_for(SwRLConfig(env="swrl_rlpd/Door-v0"))
+
+
+def test_demonstrations_collected_at_a_damping_are_mixed_in_only_at_it(tmp_path):
+    from swrl_rlpd.collect.collector import CollectConfig, collect_episodes
+    from swrl_rlpd.learners.offline_data import load_offline
+
+    out = tmp_path / "door_closer"
+    collect_episodes(CollectConfig(env="swrl_rlpd/Door-v0", episodes=1, out=str(out), object_damping=DOOR_CLOSER),
+                     progress=False)
+    config = EnvConfig(object_damping=DOOR_CLOSER)
+    rows = load_offline((str(out),), ArticulatedEnv("door", config=config), config, "swrl_rlpd/Door-v0")
+    assert len(rows) == 800  # one 8 s episode at 100 Hz: the door closer's never ends early
+    with pytest.raises(ValueError, match="object_damping"):
+        load_offline((str(out),), ArticulatedEnv("door"), EnvConfig(), "swrl_rlpd/Door-v0")
+    with pytest.raises(ValueError, match="--object-damping"):
+        collect_episodes(CollectConfig(env="swrl_rlpd/Door-v0", episodes=1, out=str(out), resume=True), progress=False)

@@ -17,11 +17,13 @@ the seed sequence instead of repeating it.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import shutil
 import signal
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import gymnasium as gym
 import numpy as np
@@ -31,7 +33,7 @@ import swrl_rlpd
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
-from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, with_force_deltas
+from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, env_config_from, with_force_deltas
 from swrl_rlpd.envs.observation import FRAME_SIZE
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
@@ -63,6 +65,12 @@ class CollectConfig:
         default="authors",
         metadata={"help": "the S_K delta-F choices the env runs with: authors (0.1 0 -0.1 -1, the env's default) "
                   "or paper (the paper's printed 0.1 0 -0.1 1); the dataset's metadata records them"},
+    )
+    object_damping: Optional[float] = field(
+        default=None,
+        metadata={"help": "the object joint's damping in every episode, N m s or N s/m (EnvConfig.object_damping; "
+                  "the door's task setting, e.g. 50); the dataset's metadata records it, and a run mixes the "
+                  "data in only at the same damping"},
     )
     demo_tilt: float = field(
         default=0.0,
@@ -241,6 +249,9 @@ def collect_episodes(
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
     env_kwargs = with_force_deltas(dict(env_kwargs or {}), config.force_deltas)
+    if config.object_damping is not None:
+        env_kwargs["config"] = dataclasses.replace(env_config_from(env_kwargs.get("config")),
+                                                   object_damping=config.object_damping)
     policy_factory = policy_factory or demonstrator_for(config)
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
@@ -298,6 +309,13 @@ def collect_episodes(
             raise ValueError(
                 f"--resume: {root} was recorded with the force rule {recorded}, this env runs "
                 f"{schema.force_rule(base.config)}; resume it with the --force-deltas it was collected with"
+            )
+        recorded = ((lerobot_io.read_collection_meta(root).get("env_kwargs") or {}).get("config") or {}).get("object_damping")
+        if isinstance(getattr(base, "config", None), EnvConfig) and recorded != base.config.object_damping:
+            env.close()
+            raise ValueError(
+                f"--resume: {root} was recorded with object_damping {recorded}, this env runs "
+                f"{base.config.object_damping}; resume it with the --object-damping it was collected with"
             )
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
@@ -382,6 +400,7 @@ def command_line(config: CollectConfig) -> str:
         f"--seed {config.seed} --workers {config.workers}"
         + (f" --rule {config.rule}" if config.rule != "manual" else "")
         + (f" --force-deltas {config.force_deltas}" if config.force_deltas != "authors" else "")
+        + (f" --object-damping {config.object_damping:g}" if config.object_damping is not None else "")
         + (f" --demo-tilt {config.demo_tilt:g}" if config.demo_tilt else "")
         + (" --resume" if config.resume else "")
     )
