@@ -17,7 +17,6 @@ the seed sequence instead of repeating it.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import functools
 import shutil
 import signal
@@ -33,7 +32,7 @@ import swrl_rlpd
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
-from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, env_config_from, with_force_deltas
+from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, with_force_deltas, with_object_damping
 from swrl_rlpd.envs.observation import FRAME_SIZE
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
@@ -249,9 +248,7 @@ def collect_episodes(
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
     env_kwargs = with_force_deltas(dict(env_kwargs or {}), config.force_deltas)
-    if config.object_damping is not None:
-        env_kwargs["config"] = dataclasses.replace(env_config_from(env_kwargs.get("config")),
-                                                   object_damping=config.object_damping)
+    env_kwargs = with_object_damping(env_kwargs, config.object_damping)
     policy_factory = policy_factory or demonstrator_for(config)
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
@@ -310,7 +307,7 @@ def collect_episodes(
                 f"--resume: {root} was recorded with the force rule {recorded}, this env runs "
                 f"{schema.force_rule(base.config)}; resume it with the --force-deltas it was collected with"
             )
-        recorded = ((lerobot_io.read_collection_meta(root).get("env_kwargs") or {}).get("config") or {}).get("object_damping")
+        recorded = schema.recorded_object_damping(lerobot_io.read_collection_meta(root))
         if isinstance(getattr(base, "config", None), EnvConfig) and recorded != base.config.object_damping:
             env.close()
             raise ValueError(

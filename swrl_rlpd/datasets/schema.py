@@ -143,6 +143,11 @@ def force_rule(config: EnvConfig) -> dict:
     }
 
 
+def recorded_object_damping(collection_meta: dict) -> float | None:
+    """The `EnvConfig.object_damping` a dataset was recorded with (None: the cases' own damping)."""
+    return ((collection_meta.get("env_kwargs") or {}).get("config") or {}).get("object_damping")
+
+
 def recorded_force_rule(collection_meta: dict) -> dict:
     """The force rule a dataset was recorded with: its metadata's, else the env's default (the
     datasets recorded before the field existed, the shipped ones among them, ran with it)."""

@@ -166,6 +166,14 @@ def with_force_deltas(env_kwargs: dict, name: str) -> dict:
                                                         force_deltas=FORCE_DELTA_SETS[name])}
 
 
+def with_object_damping(env_kwargs: dict, damping: float | None) -> dict:
+    """`env_kwargs` whose EnvConfig runs the object joint at `damping` (`--object-damping` of collect,
+    eval and compare); None leaves them as given."""
+    if damping is None:
+        return env_kwargs
+    return {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")), object_damping=damping)}
+
+
 def _controller_class(name: str):
     if name == "cpp":
         from swrl_rlpd.envs.controller import HybridController

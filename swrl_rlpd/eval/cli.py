@@ -19,7 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
-from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, env_config_from, with_force_deltas
+from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, with_force_deltas, with_object_damping
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
@@ -83,13 +83,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.force_deltas != "authors" and args.method not in RULE_NAMES:
         raise ValueError(f"--force-deltas is for the rule methods ({', '.join(RULE_NAMES)}): --method "
                          f"{args.method} acts with the delta-F set its checkpoint was trained with")
-    env_kwargs = with_force_deltas({}, args.force_deltas)
-    if args.object_damping is not None:
-        if args.method not in RULE_NAMES:
-            raise ValueError(f"--object-damping is for the rule methods ({', '.join(RULE_NAMES)}): --method "
-                             f"{args.method} is evaluated with the damping its checkpoint was trained with")
-        env_kwargs = {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")),
-                                                                  object_damping=args.object_damping)}
+    if args.object_damping is not None and args.method not in RULE_NAMES:
+        raise ValueError(f"--object-damping is for the rule methods ({', '.join(RULE_NAMES)}): --method "
+                         f"{args.method} is evaluated with the damping its checkpoint was trained with")
+    env_kwargs = with_object_damping(with_force_deltas({}, args.force_deltas), args.object_damping)
     result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend,
                              env_kwargs=env_kwargs)
     print(json.dumps(result["summary"]))

@@ -66,7 +66,7 @@ def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig,
                 f"--dataset {root} was recorded with another force rule: {differ}; its force choices "
                 "would mean other forces here. Record demonstrations with this run's EnvConfig, or train with theirs"
             )
-        damping = ((meta.get("env_kwargs") or {}).get("config") or {}).get("object_damping")
+        damping = schema.recorded_object_damping(meta)
         if damping != env_config.object_damping:
             raise ValueError(
                 f"--dataset {root} was recorded with object_damping {damping} and the run has "

@@ -245,11 +245,9 @@ def _newest_mtime(path: Path) -> float:
 def compared_env_kwargs(config: CompareConfig) -> dict:
     """The env every method is evaluated in: the task settings of the comparison (a learned method's
     checkpoint lays its own S_R interface over them, evaluate.policy_env_kwargs)."""
-    if config.object_damping is None:
-        return {}
-    from swrl_rlpd.envs.articulated_env import EnvConfig
+    from swrl_rlpd.envs.articulated_env import with_object_damping
 
-    return {"config": EnvConfig(object_damping=config.object_damping)}
+    return with_object_damping({}, config.object_damping)
 
 
 def evaluate_object(config: CompareConfig, object_name: str, backend: BackendConfig | None = None) -> list[Path]:
