@@ -16,6 +16,19 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+def _sequence_type(hint):
+    """`hint` itself when it is a tuple or list type, the sequence inside Optional[...] of one, else None."""
+    if typing.get_origin(hint) in (tuple, list):
+        return hint
+    if typing.get_origin(hint) is typing.Union:
+        return next((a for a in typing.get_args(hint) if typing.get_origin(a) in (tuple, list)), None)
+    return None
+
+
+def _is_tuple(hint) -> bool:
+    return typing.get_origin(_sequence_type(hint)) is tuple
+
+
 def add_dataclass_args(parser: argparse.ArgumentParser, cls: type, prefix: str = "") -> None:
     """Add one flag per field of `cls` (scalars, tuples/lists of scalars, bools as --x/--no-x)."""
     hints = typing.get_type_hints(cls)
@@ -37,11 +50,11 @@ def add_dataclass_args(parser: argparse.ArgumentParser, cls: type, prefix: str =
             parser.add_argument(
                 _flag(dest), dest=dest, action=argparse.BooleanOptionalAction, default=None, help=help_text
             )
+        elif _sequence_type(typ):  # tuple/list, or Optional of one: --x A B ...
+            elem = (typing.get_args(_sequence_type(typ)) or (str,))[0]
+            parser.add_argument(_flag(dest), dest=dest, type=elem, nargs="+", default=None, help=help_text)
         elif origin is typing.Union and type(None) in args:  # Optional[X]
             parser.add_argument(_flag(dest), dest=dest, type=inner, default=None, help=help_text)
-        elif origin in (tuple, list):
-            elem = args[0] if args else str
-            parser.add_argument(_flag(dest), dest=dest, type=elem, nargs="+", default=None, help=help_text)
         else:
             parser.add_argument(_flag(dest), dest=dest, type=typ, default=None, help=help_text)
 
@@ -54,7 +67,7 @@ def dataclass_from_args(cls: type[T], args: argparse.Namespace, prefix: str = ""
         value = getattr(args, prefix + field.name, None)
         if value is None:
             continue
-        if typing.get_origin(hints[field.name]) is tuple:
+        if _is_tuple(hints[field.name]):
             value = tuple(value)
         values[field.name] = value
     values.update(overrides)
@@ -74,6 +87,6 @@ def load_config(cls: type[T], path: str | Path) -> T:
         raise ValueError(f"{path}: unknown {cls.__name__} keys {unknown}; valid keys: {sorted(known)}")
     hints = typing.get_type_hints(cls)
     for name, value in data.items():
-        if typing.get_origin(hints[name]) is tuple and isinstance(value, list):
+        if _is_tuple(hints[name]) and isinstance(value, list):
             data[name] = tuple(value)
     return cls(**data)

@@ -32,7 +32,7 @@ import swrl_rlpd
 from swrl_rlpd.collect.look_ahead import OneAheadProcess, OneAheadThread
 from swrl_rlpd.datasets import journal, lerobot_io, schema
 from swrl_rlpd.datasets.info import articulation, articulation_unit
-from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, with_force_deltas, with_object_damping
+from swrl_rlpd.envs.articulated_env import EnvConfig, changed_fields, task_fields_of, with_force_deltas, with_task_fields
 from swrl_rlpd.envs.observation import FRAME_SIZE
 from swrl_rlpd.executor import BackendConfig, open_executor
 from swrl_rlpd.interrupts import signals_deferred
@@ -70,6 +70,12 @@ class CollectConfig:
         metadata={"help": "the object joint's damping in every episode, N m s or N s/m (EnvConfig.object_damping; "
                   "the door's task setting, e.g. 50); the dataset's metadata records it, and a run mixes the "
                   "data in only at the same damping"},
+    )
+    velocity_band: Optional[tuple[float, ...]] = field(
+        default=None,
+        metadata={"help": "R_SK's band LOW HIGH in rad/s or m/s, which the Manual rule targets (EnvConfig."
+                  "velocity_band; the drawer's task setting, 0.05 0.1 with --object-damping 40); recorded like "
+                  "--object-damping"},
     )
     demo_tilt: float = field(
         default=0.0,
@@ -248,7 +254,7 @@ def collect_episodes(
     Returns normally also when SIGINT/SIGTERM stopped it (`stopped_by`); any other exception is
     raised again as `CollectionFailed` once the episodes already written are finalized."""
     env_kwargs = with_force_deltas(dict(env_kwargs or {}), config.force_deltas)
-    env_kwargs = with_object_damping(env_kwargs, config.object_damping)
+    env_kwargs = with_task_fields(env_kwargs, object_damping=config.object_damping, velocity_band=config.velocity_band)
     policy_factory = policy_factory or demonstrator_for(config)
     if config.episodes < 1 or config.workers < 1:
         raise ValueError(f"--episodes ({config.episodes}) and --workers ({config.workers}) must be >= 1")
@@ -307,13 +313,13 @@ def collect_episodes(
                 f"--resume: {root} was recorded with the force rule {recorded}, this env runs "
                 f"{schema.force_rule(base.config)}; resume it with the --force-deltas it was collected with"
             )
-        recorded = schema.recorded_object_damping(lerobot_io.read_collection_meta(root))
-        if isinstance(getattr(base, "config", None), EnvConfig) and recorded != base.config.object_damping:
-            env.close()
-            raise ValueError(
-                f"--resume: {root} was recorded with object_damping {recorded}, this env runs "
-                f"{base.config.object_damping}; resume it with the --object-damping it was collected with"
-            )
+        if isinstance(getattr(base, "config", None), EnvConfig):
+            differ = schema.task_fields_differ(schema.recorded_task_fields(lerobot_io.read_collection_meta(root)),
+                                               task_fields_of(base.config))
+            if differ:
+                env.close()
+                raise ValueError(f"--resume: {root} was recorded in another task: {differ}; resume it with the "
+                                 "--object-damping / --velocity-band it was collected with")
     else:
         dataset = lerobot_io.create_dataset(root, features, config.repo_id or None)
     journal.write_header(root, features, task)  # before any episode: a repair needs it if info.json tears
@@ -398,6 +404,7 @@ def command_line(config: CollectConfig) -> str:
         + (f" --rule {config.rule}" if config.rule != "manual" else "")
         + (f" --force-deltas {config.force_deltas}" if config.force_deltas != "authors" else "")
         + (f" --object-damping {config.object_damping:g}" if config.object_damping is not None else "")
+        + (" --velocity-band " + " ".join(f"{v:g}" for v in config.velocity_band) if config.velocity_band else "")
         + (f" --demo-tilt {config.demo_tilt:g}" if config.demo_tilt else "")
         + (" --resume" if config.resume else "")
     )

@@ -143,9 +143,18 @@ def force_rule(config: EnvConfig) -> dict:
     }
 
 
-def recorded_object_damping(collection_meta: dict) -> float | None:
-    """The `EnvConfig.object_damping` a dataset was recorded with (None: the cases' own damping)."""
-    return ((collection_meta.get("env_kwargs") or {}).get("config") or {}).get("object_damping")
+def recorded_task_fields(collection_meta: dict) -> dict:
+    """The task fields (`EnvConfig.object_damping`, `velocity_band`: articulated_env.TASK_FIELDS) a
+    dataset was recorded with, as `task_fields_of` gives them (None: the object's own)."""
+    from swrl_rlpd.envs.articulated_env import TASK_FIELDS
+
+    config = (collection_meta.get("env_kwargs") or {}).get("config") or {}
+    return {k: tuple(config[k]) if isinstance(config.get(k), list) else config.get(k) for k in TASK_FIELDS}
+
+
+def task_fields_differ(recorded: dict, wanted: dict) -> str:
+    """'' when the two task-field mappings agree, else which differ, for an error message."""
+    return ", ".join(f"{k} {recorded[k]} (here: {wanted[k]})" for k in wanted if recorded.get(k) != wanted[k])
 
 
 def recorded_force_rule(collection_meta: dict) -> dict:

@@ -120,6 +120,12 @@ class EnvConfig:
     # the Manual rule holds the band in 13 % of its steps; with a door closer's 50 N m s, in 64 %
     # (docs/objects.md "Door damping").
     object_damping: float | None = None
+    # R_SK's band (low, high) in rad/s or m/s, which the Manual rule also targets, instead of the
+    # object's (the paper's); None keeps it. A named task setting for the drawer: at the paper's
+    # 0.4-0.5 m/s its 0.46 m travel takes about a second, so the rule's ramp and overshoot are most of
+    # the episode and it is in the band in 7 % of its steps; at 0.05-0.1 m/s (with 40 N s/m damping)
+    # the band fills the 5.2 s episode and the rule is in it in 73 % (docs/objects.md "Drawer band").
+    velocity_band: tuple[float, float] | None = None
     # reset
     randomise: bool = True  # draw a case per episode; False: the object's default case
     pregrasp_distance: float = 0.06  # m back from the grasp along the approach direction
@@ -166,12 +172,37 @@ def with_force_deltas(env_kwargs: dict, name: str) -> dict:
                                                         force_deltas=FORCE_DELTA_SETS[name])}
 
 
-def with_object_damping(env_kwargs: dict, damping: float | None) -> dict:
-    """`env_kwargs` whose EnvConfig runs the object joint at `damping` (`--object-damping` of collect,
-    eval and compare); None leaves them as given."""
-    if damping is None:
+# EnvConfig fields that change the task itself (the object's physics, the reward's band), not how a
+# policy acts: offline data, a resumed collection and Manual, the reference of every RMP, must share
+# them with the run (`--object-damping`, `--velocity-band` of collect, train swrl, eval and compare)
+TASK_FIELDS = ("object_damping", "velocity_band")
+
+
+def task_fields_of(config: EnvConfig) -> dict:
+    return {name: getattr(config, name) for name in TASK_FIELDS}
+
+
+def with_task_fields(env_kwargs: dict, **fields) -> dict:
+    """`env_kwargs` whose EnvConfig runs the given task fields (TASK_FIELDS); None values, and no
+    values at all, leave them as given."""
+    unknown = sorted(set(fields) - set(TASK_FIELDS))
+    if unknown:
+        raise ValueError(f"not task fields: {unknown}; task fields: {', '.join(TASK_FIELDS)}")
+    given = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items() if v is not None}
+    if not given:
         return env_kwargs
-    return {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")), object_damping=damping)}
+    return {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")), **given)}
+
+
+def check_velocity_band(band, flag: str = "EnvConfig.velocity_band") -> None:
+    """Refuse a band that is not two finite speeds 0 <= low < high."""
+    if band is None:
+        return
+    values = tuple(band)
+    if len(values) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values) \
+            or not 0 <= values[0] < values[1]:
+        raise ValueError(f"{flag} must be two speeds LOW HIGH with 0 <= LOW < HIGH (rad/s or m/s; the drawer's "
+                         f"task setting is 0.05 0.1), got {band!r}")
 
 
 def _controller_class(name: str):
@@ -204,12 +235,14 @@ class ArticulatedEnv(gym.Env):
             raise ValueError(f"EnvConfig.sr_action must be one of {', '.join(SR_ACTIONS)}, got {config.sr_action!r}")
         if config.object_damping is not None and not (math.isfinite(config.object_damping) and config.object_damping >= 0):
             raise ValueError(f"EnvConfig.object_damping must be None or a finite damping >= 0, got {config.object_damping!r}")
+        check_velocity_band(config.velocity_band)
         self._sr_targets = config.sr_action == "target"
         self._controller_cls = _controller_class(config.controller)
         self.decl = get_object(object_name)
         self.object_name = self.decl.name
         self.render_mode = render_mode
-        self.velocity_band = self.decl.velocity_band
+        self.velocity_band = (self.decl.velocity_band if config.velocity_band is None
+                              else tuple(float(v) for v in config.velocity_band))
         self.case_keys = self.decl.case_keys
         self.force_deltas = tuple(float(d) for d in config.force_deltas)
         self.near_limit_threshold = config.near_limit_threshold

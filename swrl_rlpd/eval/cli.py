@@ -19,7 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 
 from swrl_rlpd.config import add_dataclass_args, dataclass_from_args
-from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, with_force_deltas, with_object_damping
+from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, with_force_deltas, with_task_fields
 from swrl_rlpd.envs.cases import load_cases
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, object_name
@@ -83,10 +83,12 @@ def _run(args: argparse.Namespace) -> int:
     if args.force_deltas != "authors" and args.method not in RULE_NAMES:
         raise ValueError(f"--force-deltas is for the rule methods ({', '.join(RULE_NAMES)}): --method "
                          f"{args.method} acts with the delta-F set its checkpoint was trained with")
-    if args.object_damping is not None and args.method not in RULE_NAMES:
-        raise ValueError(f"--object-damping is for the rule methods ({', '.join(RULE_NAMES)}): --method "
-                         f"{args.method} is evaluated with the damping its checkpoint was trained with")
-    env_kwargs = with_object_damping(with_force_deltas({}, args.force_deltas), args.object_damping)
+    task = {"object_damping": args.object_damping, "velocity_band": args.velocity_band}
+    given = [f"--{k.replace('_', '-')}" for k, v in task.items() if v is not None]
+    if given and args.method not in RULE_NAMES:
+        raise ValueError(f"{', '.join(given)}: for the rule methods ({', '.join(RULE_NAMES)}): --method "
+                         f"{args.method} is evaluated in the task its checkpoint was trained in")
+    env_kwargs = with_task_fields(with_force_deltas({}, args.force_deltas), **task)
     result = evaluate_method(run, spec, cases, workers=args.workers, seed=args.seed, backend=backend,
                              env_kwargs=env_kwargs)
     print(json.dumps(result["summary"]))
@@ -116,5 +118,8 @@ def register(subparsers) -> None:
                         help="the rule methods' object joint damping in every episode, N m s or N s/m "
                              "(EnvConfig.object_damping; the door's task setting, e.g. 50); an RL checkpoint "
                              "runs with its own, and so does the Manual reference of its RMP")
+    parser.add_argument("--velocity-band", type=float, nargs=2, default=None, metavar=("LOW", "HIGH"),
+                        help="the rule methods' R_SK band and target, rad/s or m/s (EnvConfig.velocity_band; the "
+                             "drawer's task setting, 0.05 0.1); an RL checkpoint runs with its own")
     add_dataclass_args(parser, PlanOptions)  # --method cbirrt only
     parser.set_defaults(func=_run)

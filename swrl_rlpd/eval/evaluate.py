@@ -205,23 +205,19 @@ def _write(folder: Path, spec: PolicySpec, env: dict, cases: list[dict], per_cas
             writer.writerow({"case": i, **row})
 
 
-# EnvConfig fields that change the task's physics, not how a policy acts: Manual, the reference of
-# every RMP, must run with the same values as the method it is compared with
-TASK_FIELDS = ("object_damping",)
-
-
 def task_settings(env_fields: dict) -> dict:
+    """The task fields (articulated_env.TASK_FIELDS) among a results file's changed EnvConfig fields."""
+    from swrl_rlpd.envs.articulated_env import TASK_FIELDS
+
     return {k: env_fields[k] for k in TASK_FIELDS if k in env_fields}
 
 
 def with_task_settings(env_kwargs: dict, env_fields: dict) -> dict:
-    """`env_kwargs` with the task physics of `env_fields` (a method's episodes) laid over its config."""
-    from swrl_rlpd.envs.articulated_env import env_config_from
+    """`env_kwargs` with the task of `env_fields` (a method's episodes) laid over its config: Manual,
+    the reference of every RMP, runs with the same values as the method it is compared with."""
+    from swrl_rlpd.envs.articulated_env import with_task_fields
 
-    settings = task_settings(env_fields)
-    if not settings:
-        return env_kwargs
-    return {**env_kwargs, "config": dataclasses.replace(env_config_from(env_kwargs.get("config")), **settings)}
+    return with_task_fields(env_kwargs, **task_settings(env_fields))
 
 
 def manual_results(run: Path, env_id: str, name: str, cases: list[dict], workers: int, seed: int, env_kwargs: dict,

@@ -16,7 +16,7 @@ from swrl_rlpd.datasets import schema
 from swrl_rlpd.datasets.lerobot_io import read_collection_meta
 from swrl_rlpd.datasets.replay import EPISODE_INDEX, episode_windows, load_many
 from swrl_rlpd.datasets.shipped import shipped_dataset
-from swrl_rlpd.envs.articulated_env import EnvConfig
+from swrl_rlpd.envs.articulated_env import EnvConfig, task_fields_of
 from swrl_rlpd.envs.objects import get_object
 from swrl_rlpd.envs.observation import FRAME_SIZE, force_slots
 from swrl_rlpd.envs.rewards import relabel_alive
@@ -66,12 +66,12 @@ def load_offline(datasets: tuple[str, ...], env: gym.Env, env_config: EnvConfig,
                 f"--dataset {root} was recorded with another force rule: {differ}; its force choices "
                 "would mean other forces here. Record demonstrations with this run's EnvConfig, or train with theirs"
             )
-        damping = schema.recorded_object_damping(meta)
-        if damping != env_config.object_damping:
+        differ = schema.task_fields_differ(schema.recorded_task_fields(meta), task_fields_of(env_config))
+        if differ:
             raise ValueError(
-                f"--dataset {root} was recorded with object_damping {damping} and the run has "
-                f"{env_config.object_damping}: offline data must come from the env it is mixed into. Record "
-                "demonstrations with this run's damping, or train without --object-damping"
+                f"--dataset {root} was recorded in another task: {differ}; offline data must come from the env "
+                "it is mixed into. Record demonstrations with this run's --object-damping / --velocity-band, "
+                "or train without them"
             )
     data = load_many(datasets, base_observation_space(env.observation_space), env.action_space)
     if env_config.observe_force:

@@ -67,7 +67,7 @@ flags), which its checkpoint records so that evaluation acts through the same S_
 
 from __future__ import annotations
 
-from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS
+from swrl_rlpd.envs.articulated_env import FORCE_DELTA_SETS, check_velocity_band
 from swrl_rlpd.learners.tqc import TQCConfig
 
 PRESETS: dict[str, dict] = {
@@ -445,11 +445,12 @@ def sr_alive_for(run) -> str:
 def env_settings_for(run) -> dict:
     """The `EnvConfig` fields a run trains with: the preset's `env`, then the run's
     flags (`sr_alive`, `sr_max_rot_offset`, `sr_max_trans_offset`, `sr_action`, `observe_force`,
-    `object_damping`); the rest stay the defaults."""
+    `object_damping`, `velocity_band`); the rest stay the defaults."""
     out = {"sr_alive": sr_alive_for(run), **PRESETS[run.preset].get("env", {})}
-    for field in ("sr_action", "observe_force", "object_damping"):
+    for field in ("sr_action", "observe_force", "object_damping", "velocity_band"):
         if getattr(run, field, None) is not None:
             out[field] = getattr(run, field)
+    check_velocity_band(out.get("velocity_band"), "--velocity-band")
     for field in ("max_rot_offset", "max_trans_offset"):
         value = getattr(run, f"sr_{field}", None)
         if value is not None:

@@ -117,6 +117,11 @@ class SwRLConfig:
                                          "object_damping; the door's task setting, e.g. 50: a door closer); default: "
                                          "the case's; its checkpoints are evaluated with it"}
     )
+    velocity_band: Optional[tuple[float, ...]] = dataclasses.field(
+        default=None, metadata={"help": "R_SK's band LOW HIGH in rad/s or m/s, the Manual labels' too (EnvConfig."
+                                         "velocity_band; the drawer's task setting, 0.05 0.1 with --object-damping 40); "
+                                         "default: the object's (the paper's); its checkpoints are evaluated with it"}
+    )
     learning_starts: int = dataclasses.field(default=1_000, metadata={"help": "online steps before updates"})
     buffer_size: Optional[int] = dataclasses.field(
         default=None, metadata={"help": "online rows per policy (default: --steps, so every online step stays, as in "

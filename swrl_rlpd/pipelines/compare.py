@@ -48,7 +48,7 @@ SUMMARY = "train_summary.json"
 CONFIG_FILE = "compare_config.json"
 # settings a finished run in --out was made with: changing them needs a new folder (steps may grow,
 # cases may change: those are detected per run)
-FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs", "vanilla_bc_rows", "object_damping")
+FIXED_FIELDS = ("preset", "offline_ratio", "seed", "bc_epochs", "vanilla_bc_rows", "object_damping", "velocity_band")
 # presets whose networks want a GPU (learners/presets.py: `paper` is ~740 ms per update on a CPU)
 GPU_PRESETS = ("paper",)
 
@@ -94,6 +94,12 @@ class CompareConfig:
                   "(EnvConfig.object_damping, N m s or N s/m; the door's task setting, e.g. 50: a door closer); "
                   "default: the cases' own"},
     )
+    velocity_band: Optional[tuple[float, ...]] = dataclasses.field(
+        default=None,
+        metadata={"help": "R_SK's band LOW HIGH (rad/s or m/s) of every method, the Manual rule's target included "
+                  "(EnvConfig.velocity_band; the drawer's task setting, 0.05 0.1 with --object-damping 40); "
+                  "default: the object's, the paper's"},
+    )
     parallel_learners: Optional[bool] = dataclasses.field(
         default=None,
         metadata={"help": "SwRL's two policies update in two threads (default: when --jobs is 1, so the "
@@ -118,14 +124,19 @@ class CompareConfig:
 
             if self.vanilla_bc_rows not in BC_ROWS:
                 raise ValueError(f"--vanilla-bc-rows {self.vanilla_bc_rows!r}: use one of {', '.join(BC_ROWS)}")
-        if self.object_damping is not None:
-            if not self.object_damping >= 0:
-                raise ValueError(f"--object-damping must be >= 0, got {self.object_damping}")
-            unequal = [m for m in self.methods if m == "bc" or m in PLANNED_NAMES]
-            if unequal:
-                raise ValueError(f"--object-damping: {', '.join(unequal)} would not see it (BC learns from the "
-                                 "shipped demonstrations, recorded at the cases' damping; the planner plans "
-                                 "without it); leave them out of --methods")
+        if self.object_damping is not None and not self.object_damping >= 0:
+            raise ValueError(f"--object-damping must be >= 0, got {self.object_damping}")
+        if self.velocity_band is not None:
+            from swrl_rlpd.envs.articulated_env import check_velocity_band  # mujoco: only when given
+
+            check_velocity_band(self.velocity_band, "--velocity-band")
+        task = [flag for flag, value in (("--object-damping", self.object_damping),
+                                         ("--velocity-band", self.velocity_band)) if value is not None]
+        unequal = [m for m in self.methods if m == "bc" or m in PLANNED_NAMES]
+        if task and unequal:
+            raise ValueError(f"{', '.join(task)}: {', '.join(unequal)} would not see it (BC learns from the "
+                             "shipped demonstrations, recorded in the object's own task; the planner plans "
+                             "without it); leave them out of --methods")
         if self.steps < 1 or self.jobs < 1 or self.workers < 1:
             raise ValueError("steps, jobs and workers must be >= 1")
 
@@ -201,7 +212,7 @@ def _train_one(_state, item: tuple[CompareConfig, str, str, Path]) -> tuple[str,
         env=ENV_ID_OF[object_name], steps=config.steps, out=str(run), preset=config.preset,
         seed=config.seed, resume=resume, quiet=True, checkpoint_every=max(config.steps // 4, 1), **offline,
         parallel_learners=_parallel_learners(config), vanilla_bc_rows=config.vanilla_bc_rows,
-        object_damping=config.object_damping,
+        object_damping=config.object_damping, velocity_band=config.velocity_band,
     )
     summary = SwRLTrainer(method, train, agent_config_for(config.preset)).train()
     return method, object_name, {k: summary[k] for k in ("env_steps", "wall_s", "env_steps_per_s")}
@@ -245,9 +256,9 @@ def _newest_mtime(path: Path) -> float:
 def compared_env_kwargs(config: CompareConfig) -> dict:
     """The env every method is evaluated in: the task settings of the comparison (a learned method's
     checkpoint lays its own S_R interface over them, evaluate.policy_env_kwargs)."""
-    from swrl_rlpd.envs.articulated_env import with_object_damping
+    from swrl_rlpd.envs.articulated_env import with_task_fields
 
-    return with_object_damping({}, config.object_damping)
+    return with_task_fields({}, object_damping=config.object_damping, velocity_band=config.velocity_band)
 
 
 def evaluate_object(config: CompareConfig, object_name: str, backend: BackendConfig | None = None) -> list[Path]:
@@ -308,7 +319,8 @@ def _check_same_settings(config: CompareConfig, path: Path) -> None:
     if not path.exists():
         return
     before = json.loads(path.read_text())
-    changed = [f for f in FIXED_FIELDS if before.get(f) != getattr(config, f)]
+    # compared as JSON values: a tuple (--velocity-band) comes back from the file as a list
+    changed = [f for f in FIXED_FIELDS if before.get(f) != json.loads(json.dumps(getattr(config, f)))]
     if changed:
         was = ", ".join(f"{f}={before.get(f)!r}" for f in changed)
         raise ValueError(f"{path.parent} was made with {was}: keep those flags, or choose another --out")
