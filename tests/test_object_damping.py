@@ -4,28 +4,16 @@ RMP's reference, compare) runs the task with the damping the method was trained 
 
 import json
 
-import numpy as np
 import pytest
 
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig
 from swrl_rlpd.eval.cases import evaluation_cases
 from swrl_rlpd.eval.evaluate import PolicySpec, evaluate_method, manual_results, with_task_settings
 from swrl_rlpd.pipelines.compare import CompareConfig, compared_env_kwargs
-from swrl_rlpd.policies.manual import ManualPolicy
+
+from manual_band import band_fraction
 
 DOOR_CLOSER = 50.0  # N m s, the setting docs/objects.md measures
-
-
-def band_fraction(env) -> float:
-    """The share of the Manual rule's steps in which the object moves inside its velocity band (R_SK 1)."""
-    policy = ManualPolicy(env)
-    obs, _ = env.reset(seed=0)
-    paid = []
-    while True:
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
-        paid.append(info["reward_sk"] == 1.0)
-        if terminated or truncated:
-            return float(np.mean(paid))
 
 
 def test_manual_holds_the_door_band_most_of_the_time_with_a_door_closers_damping():

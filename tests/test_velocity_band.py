@@ -6,7 +6,6 @@ reference, compare, eval)."""
 import argparse
 import json
 
-import numpy as np
 import pytest
 
 from swrl_rlpd.envs.articulated_env import ArticulatedEnv, EnvConfig, with_task_fields
@@ -15,20 +14,10 @@ from swrl_rlpd.eval.evaluate import manual_results, with_task_settings
 from swrl_rlpd.pipelines.compare import CompareConfig, _check_same_settings, compared_env_kwargs
 from swrl_rlpd.policies.manual import ManualPolicy
 
+from manual_band import band_fraction
+
 DRAWER_BAND = (0.05, 0.1)  # m/s, with DRAWER_DAMPING: the setting docs/objects.md measures
 DRAWER_DAMPING = 40.0  # N s/m
-
-
-def band_fraction(env) -> float:
-    """The share of the Manual rule's steps that are paid R_SK (the object inside its band)."""
-    policy = ManualPolicy(env)
-    obs, _ = env.reset(seed=0)
-    paid = []
-    while True:
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
-        paid.append(info["reward_sk"] == 1.0)
-        if terminated or truncated:
-            return float(np.mean(paid))
 
 
 def test_manual_holds_the_drawer_band_most_of_the_time_in_the_drawers_task_setting():
