@@ -7,7 +7,9 @@ import argparse
 import importlib
 import json
 
-BENCHMARKS = ("controller", "env", "dataset", "learner", "train", "scale")
+BENCHMARKS = ("controller", "env", "dataset", "learner", "train", "scale", "paper")
+# `all` leaves out `paper`: sized for a GPU, it takes about half an hour on a CPU (--quick: two minutes)
+ALL = tuple(name for name in BENCHMARKS if name != "paper")
 
 
 def _print(name: str, result: dict, as_json: bool) -> None:
@@ -20,7 +22,7 @@ def _print(name: str, result: dict, as_json: bool) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    names = BENCHMARKS if args.name == "all" else (args.name,)
+    names = ALL if args.name == "all" else (args.name,)
     for name in names:
         module = importlib.import_module(f"swrl_rlpd.bench.{name}")
         _print(name, module.run(quick=args.quick), args.json)

@@ -74,7 +74,7 @@ def _measure(steps: int, parallel: bool, **run) -> tuple[dict, object]:
         return trainer.train(), trainer
 
 
-def _ms_per_update(trainer, name: str, n: int, start=None) -> float:
+def ms_per_update(trainer, name: str, n: int, start=None) -> float:
     """One policy's update, on batches of its own replay (drawn as the loop draws them); timed
     after `start.wait()` when a barrier is given."""
     agent, replay = trainer.agents[name], trainer.replays[name]
@@ -91,7 +91,7 @@ def _ms_per_update(trainer, name: str, n: int, start=None) -> float:
 
 def _timed_in_child(trainer, name: str, n: int, start, results) -> None:
     torch.set_num_threads(trainer.run.torch_threads)
-    results.put((name, _ms_per_update(trainer, name, n, start)))
+    results.put((name, ms_per_update(trainer, name, n, start)))
 
 
 def _concurrent_ms_per_update(trainer, n: int) -> dict[str, float]:
@@ -110,7 +110,7 @@ def _concurrent_ms_per_update(trainer, n: int) -> dict[str, float]:
 def _bounds(sequential: dict, trainer, n_timed: int) -> dict:
     """What the two learners side by side could give after this sequential run: each policy's update
     timed alone and the two update loops run together in forked processes (see the docstring)."""
-    policy_ms = {n: _ms_per_update(trainer, n, n_timed) for n in trainer.names}
+    policy_ms = {n: ms_per_update(trainer, n, n_timed) for n in trainer.names}
     concurrent_ms = _concurrent_ms_per_update(trainer, n_timed)
     rounds = max(trainer.updates[trainer.names[0]] // trainer.updates_per_round, 1)
     round_ms = {n: ms * trainer.updates_per_round for n, ms in policy_ms.items()}
