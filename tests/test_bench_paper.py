@@ -11,16 +11,16 @@ from swrl_rlpd.bench import cli, paper
 
 @pytest.fixture()
 def small(monkeypatch):
-    monkeypatch.setitem(paper.SIZES, True, (300, 2))  # 44 update rounds: the paper preset is ~0.7 s a round here
+    monkeypatch.setitem(paper.SIZES, True, (280, 2))  # 25 update rounds: the paper preset is ~0.7 s a round here
 
 
 def test_bench_paper_trains_the_paper_preset_on_the_auto_device_and_projects_from_its_pace(small):
     result = paper.run(quick=True)
     assert result["preset"] == "paper" and result["device"] == "cpu"  # no CUDA on the test machine
     assert result["device_name"] and result["torch"]
-    assert result["env_steps"] == 300
+    assert result["env_steps"] == 280
     # one update of each policy per env step from the first learning step on
-    assert result["updates_per_policy"] == 300 - paper.LEARNING_STARTS + 1
+    assert result["updates_per_policy"] == 280 - paper.LEARNING_STARTS + 1
     assert result["learners"] == "process"  # the CPU's parallel design
     for key in ("sk_updates_per_s", "sr_updates_per_s", "env_steps_per_s", "s_per_learning_step"):
         assert 0 < result[key] < float("inf"), key
