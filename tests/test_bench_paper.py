@@ -14,9 +14,16 @@ def small(monkeypatch):
     monkeypatch.setitem(paper.SIZES, True, (280, 2))  # 25 update rounds: the paper preset is ~0.7 s a round here
 
 
-def test_bench_paper_trains_the_paper_preset_on_the_auto_device_and_projects_from_its_pace(small):
+def test_bench_paper_trains_the_paper_preset_on_the_auto_device_and_projects_from_its_pace(small, monkeypatch):
+    import swrl_rlpd.learners.swrl as swrl
+
+    def refuse(*args, **kwargs):  # the GPU machine has no LeRobot: the bench must not read a dataset
+        raise AssertionError("bench paper loaded offline data")
+
+    monkeypatch.setattr(swrl, "load_offline", refuse)
     result = paper.run(quick=True)
-    assert result["preset"] == "paper" and result["device"] == "cpu"  # no CUDA on the test machine
+    assert result["preset"] == "paper" and result["env"] == paper.ENV
+    assert result["device"] == "cpu"  # no CUDA on the test machine
     assert result["device_name"] and result["torch"]
     assert result["env_steps"] == 280
     # one update of each policy per env step from the first learning step on
@@ -37,3 +44,4 @@ def test_bench_all_leaves_out_the_gpu_sized_paper_bench():
 def test_bench_paper_is_on_the_cli():
     out = subprocess.run([sys.executable, "-m", "swrl_rlpd.cli", "bench", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "paper" in out.stdout
+

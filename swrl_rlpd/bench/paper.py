@@ -3,9 +3,10 @@ one), the figures a GPU is wanted for: each policy's gradient updates/s, env ste
 training with both policies updating, and the hours 1e6 env steps would take at that pace.
 
 The preset is `paper` (LSTM 256, actor [256, 256], critics 5 x [512, 512, 512] x 25 quantiles, batch
-256, one update of each policy per env step), on the handwheel valve with the shipped Manual data
-mixed 1:1, the two policies learning in parallel the way a run on that device does (learner threads
-on a GPU, learner processes on a CPU). The run is sized for a few minutes on a GPU (3,000 env steps,
+256, one update of each policy per env step), on the door, which the paper trains without
+demonstrations: the bench reads no dataset, so it needs no LeRobot on the machine it runs on, and an
+update costs the same on every object (the same window, the same networks). The two policies learn
+in parallel the way a run on that device does (learner threads on a GPU, learner processes on a CPU). The run is sized for a few minutes on a GPU (3,000 env steps,
 2,750 updates of each policy); `--quick` (400 env steps) is for a CPU, where an update of both
 policies takes about 0.7 s, and is what the test suite runs.
 
@@ -31,6 +32,7 @@ from swrl_rlpd.learners.presets import agent_config_for
 from swrl_rlpd.learners.swrl import SwRLTrainer
 from swrl_rlpd.learners.swrl_config import SwRLConfig
 
+ENV = "swrl_rlpd/Door-v0"
 LEARNING_STARTS = 256
 SIZES = {False: (3_000, 50), True: (400, 5)}  # by --quick: (env steps trained, updates timed per policy)
 
@@ -54,7 +56,7 @@ def run(quick: bool = False) -> dict:
     resolved = resolve_device("auto")
     with tempfile.TemporaryDirectory() as tmp:
         config = SwRLConfig(
-            steps=steps, out=str(Path(tmp) / "run"), preset="paper", learning_starts=LEARNING_STARTS,
+            env=ENV, steps=steps, out=str(Path(tmp) / "run"), preset="paper", learning_starts=LEARNING_STARTS,
             checkpoint_every=10 * steps, device=str(resolved), quiet=True,
         )
         trainer = SwRLTrainer("swrl", config, agent_config_for(config.preset))
@@ -65,6 +67,7 @@ def run(quick: bool = False) -> dict:
     s_per_step = summary["learn_s"] / rounds / trainer.update_every + (summary["wall_s"] - summary["learn_s"]) / steps
     return {
         "preset": "paper",
+        "env": ENV,
         "device": str(resolved),
         "device_name": device_name(resolved),
         "torch": torch.__version__,
