@@ -7,7 +7,7 @@
   run folder is ever unpickled, so a planted pickle cannot run); only what was filled is stored;
 - `manifest.json`, written last, lists every file with its size: a folder whose files do not match
   it is torn and refused by name. `evaluation_copy` writes a checkpoint without the replay buffers
-  (what results/ ships), with a manifest of its own.
+  and the optimizer states (what results/ ships), with a manifest of its own.
 
 The folder is written next to its final place and renamed over it, so a crash while saving leaves
 the previous checkpoint intact (a crash between the two renames leaves it as `<name>.old`, which
@@ -29,6 +29,7 @@ from tensordict import TensorDict
 
 WEIGHTS, CONFIG, STATE, MANIFEST = "model.safetensors", "config.json", "state.pt", "manifest.json"
 REPLAY_PREFIX = "replay_"
+OPTIMIZER_STATE_KEYS = ("optimizers", "optimizer")  # the trainers' (SwRL, TQC) and BC's, in state.pt
 
 
 def _jsonable(config: dict) -> dict:
@@ -80,17 +81,20 @@ def save_checkpoint(
 
 
 def evaluation_copy(source: str | Path, target: str | Path) -> Path:
-    """A copy of the checkpoint `source` without its replay buffers (a few MB instead of hundreds),
-    with a manifest of what it holds, so that it loads for evaluation; a run cannot resume from it.
-    This is how checkpoints are shipped in results/."""
+    """A copy of the checkpoint `source` without its replay buffers and optimizer states (a few MB
+    instead of hundreds: Adam's moments are twice the weights), with a manifest of what it holds,
+    so that it loads for evaluation; a run cannot resume from it. This is how checkpoints are
+    shipped in results/."""
     source = checkpoint_dir(source)
     check_complete(source)
     target = Path(target)
     if target.exists():
         raise FileExistsError(f"{target} exists: choose a new folder for the evaluation copy")
     target.mkdir(parents=True)
-    for name in (WEIGHTS, CONFIG, STATE):
+    for name in (WEIGHTS, CONFIG):
         shutil.copy2(source / name, target / name)
+    state = torch.load(source / STATE, weights_only=True)
+    torch.save({k: v for k, v in state.items() if k not in OPTIMIZER_STATE_KEYS}, target / STATE)
     _write_manifest(target, [CONFIG, WEIGHTS, STATE])
     return target
 
