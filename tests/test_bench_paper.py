@@ -44,4 +44,3 @@ def test_bench_all_leaves_out_the_gpu_sized_paper_bench():
 def test_bench_paper_is_on_the_cli():
     out = subprocess.run([sys.executable, "-m", "swrl_rlpd.cli", "bench", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "paper" in out.stdout
-

@@ -6,16 +6,17 @@ The preset is `paper` (LSTM 256, actor [256, 256], critics 5 x [512, 512, 512] x
 256, one update of each policy per env step), on the door, which the paper trains without
 demonstrations: the bench reads no dataset, so it needs no LeRobot on the machine it runs on, and an
 update costs the same on every object (the same window, the same networks). The two policies learn
-in parallel the way a run on that device does (learner threads on a GPU, learner processes on a CPU). The run is sized for a few minutes on a GPU (3,000 env steps,
-2,750 updates of each policy); `--quick` (400 env steps) is for a CPU, where an update of both
-policies takes about 0.7 s, and is what the test suite runs.
+in parallel the way a run on that device does (learner threads on a GPU, learner processes on a
+CPU). The run is sized for a few minutes on a GPU (3,000 env steps, 2,745 updates of each policy);
+`--quick` (400 env steps) is for a CPU, where an update of both policies takes about 0.7 s.
 
 Keys: `device` and `device_name` (the card, or the CPU), `torch`, `torch_cuda` (the CUDA version
-torch was built with); `sk_updates_per_s` and `sr_updates_per_s` (one policy's update timed alone on batches of
-its own replay, after the training run, the metrics read back each time so a GPU's queue is drained);
-`env_steps_per_s` (the whole training run, the 256 steps before learning included);
-`s_per_learning_step` (the learning phase's pace: one update round plus one env step and its bookkeeping,
-from the run's own timers) and `hours_per_1m_steps` projected from it; `sim_fraction`, `learners`.
+torch was built with); `sk_updates_per_s` and `sr_updates_per_s` (one policy's update timed alone
+on batches of its own replay, after the training run, the metrics read back each time so a GPU's
+queue is drained); `env_steps_per_s` (the whole training run, the 256 steps before learning
+included); `s_per_learning_step` (the learning phase's pace: one update round plus one env step and
+its bookkeeping, from the run's own timers) and `hours_per_1m_steps` projected from it;
+`sim_fraction`, `learners`.
 """
 
 from __future__ import annotations
