@@ -20,7 +20,8 @@ from swrl_rlpd.datasets import journal, lerobot_io
 from swrl_rlpd.datasets.repair import repair_dataset
 
 ENV = "swrl_rlpd/Drawer-v0"  # the shortest episodes
-KILLS = 12  # per scenario: a dozen random kill points each
+KILLS = 6  # per scenario; the kill delays are stratified over KILL_WINDOW_S, one in each sixth
+KILL_WINDOW_S = 6.0
 
 
 def _collect_cmd(out: Path, episodes: int, seed: int, resume: bool) -> list[str]:
@@ -29,13 +30,17 @@ def _collect_cmd(out: Path, episodes: int, seed: int, resume: bool) -> list[str]
     return cmd + (["--resume"] if resume else [])
 
 
-def _kill_at_random(cmd: list[str], out: Path, rng: np.random.Generator, ready) -> None:
+def _kill_at_random(cmd: list[str], out: Path, rng: np.random.Generator, ready, stratum: int) -> None:
+    """SIGKILL `cmd` a random time after `ready()`: uniform within the `stratum`-th of KILLS equal
+    slices of KILL_WINDOW_S, so that a few kills still cover the whole window (opening files, writing
+    frames, closing an episode, updating LeRobot's metadata)."""
     proc = subprocess.Popen(cmd, env={**os.environ, "HF_HUB_OFFLINE": "1"},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None and not ready():
         time.sleep(0.05)
-    time.sleep(float(rng.uniform(0.0, 6.0)))
+    slice_s = KILL_WINDOW_S / KILLS
+    time.sleep(float((stratum + rng.uniform()) * slice_s))
     assert proc.poll() is None, "the collection ended before the kill: ask for more episodes"
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=60)
@@ -70,7 +75,7 @@ def test_sigkill_during_collect_keeps_every_finished_episode(tmp_path):
     for k in range(KILLS):
         out = tmp_path / f"kill{k}"
         _kill_at_random(_collect_cmd(out, 500, seed=k, resume=False), out, rng,
-                        ready=lambda: (out / "meta" / "info.json").exists())
+                        ready=lambda: (out / "meta" / "info.json").exists(), stratum=k)
         finished = len(journal.read_episodes(out)) if journal.has_journal(out) else 0
         _check_recovers(out, finished)
         finished_in_all += finished
@@ -85,7 +90,7 @@ def test_sigkill_during_resume_keeps_the_old_episodes_and_the_new_finished_ones(
         out = tmp_path / f"resume{k}"
         shutil.copytree(base_set, out)
         _kill_at_random(_collect_cmd(out, 500, seed=0, resume=True), out, rng,
-                        ready=lambda: any((out / "data").rglob("file-001.parquet")) or journal.has_journal(out))
+                        ready=lambda: any((out / "data").rglob("file-001.parquet")) or journal.has_journal(out), stratum=k)
         finished = len(journal.read_episodes(out)) if journal.has_journal(out) else 0
         _check_recovers(out, 3 + finished)
         finished_in_all += finished
