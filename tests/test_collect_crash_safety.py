@@ -20,7 +20,7 @@ from swrl_rlpd.datasets import journal, lerobot_io
 from swrl_rlpd.datasets.repair import repair_dataset
 
 ENV = "swrl_rlpd/Drawer-v0"  # the shortest episodes
-KILLS = 6  # per scenario; the kill delays are stratified over KILL_WINDOW_S, one in each sixth
+KILLS = 6  # per scenario; one kill in each of KILLS equal slices of KILL_WINDOW_S (_kill_at_random)
 KILL_WINDOW_S = 6.0
 
 
