@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(swrl_rlpd_controller LANGUAGES CXX)
+project(swrl_rlpd_kernels LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -32,3 +32,8 @@ set_target_properties(_hybrid_controller PROPERTIES
   BUILD_WITH_INSTALL_RPATH ON
   INSTALL_RPATH "$ORIGIN/../../../mujoco")
 install(TARGETS _hybrid_controller LIBRARY DESTINATION swrl_rlpd/envs/controller)
+
+# TQC's fused CPU kernels (numpy buffers through pybind11: no build against torch).
+pybind11_add_module(_quantile_kernels MODULE swrl_rlpd/learners/quantile_kernels.cpp)
+target_compile_options(_quantile_kernels PRIVATE -O3 -Wall -fno-math-errno)
+install(TARGETS _quantile_kernels LIBRARY DESTINATION swrl_rlpd/learners)

@@ -18,6 +18,7 @@ from swrl_rlpd.learners.tqc import (
     TQCAgent,
     TQCConfig,
     TQCLoss,
+    _closed_form_quantile_huber,
     quantile_huber_loss,
     truncated_atoms,
 )
@@ -53,16 +54,41 @@ def test_quantile_huber_hand_computed():
 
 
 @pytest.mark.parametrize("kappa", [1.0, 0.3])
-def test_quantile_huber_matches_pairwise_form_and_gradient(kappa):
+@pytest.mark.parametrize("form", ["fused", "closed"])
+def test_quantile_huber_matches_pairwise_form_and_gradient(kappa, form):
+    """Both fast forms against the textbook one: the CPU kernel (what float32 on the CPU runs) and
+    the torch closed form (what CUDA runs), on atoms that fall in all four ranges."""
     gen = torch.Generator().manual_seed(0)
     q = (torch.randn(3, 16, 7, generator=gen) * 4).requires_grad_(True)
     target = torch.randn(16, 19, generator=gen) * 4 + 1
-    fast = quantile_huber_loss(q, target, kappa)
+    if form == "fused":
+        fast = quantile_huber_loss(q, target, kappa)
+        assert fast.grad_fn is not None and "Fused" in type(fast.grad_fn).__name__
+    else:
+        fast = _closed_form_quantile_huber(q, target.sort(-1).values, kappa)
     ref = pairwise_quantile_huber(q, target, kappa)
     assert fast.item() == pytest.approx(ref.item(), rel=1e-5)
     (g_fast,) = torch.autograd.grad(fast, q)
     (g_ref,) = torch.autograd.grad(ref, q)
     torch.testing.assert_close(g_fast, g_ref, rtol=1e-4, atol=1e-7)
+
+
+def test_fused_quantile_huber_agrees_with_the_closed_form_on_a_tqc_batch():
+    """At the bench's size (5 x 25 quantiles, 115 atoms, batch 256) and through a lead axis the
+    discrete critic has, the kernel's loss and gradient equal the torch closed form's."""
+    gen = torch.Generator().manual_seed(1)
+    q = (torch.randn(5, 256, 25, generator=gen) * 3).requires_grad_(True)
+    atoms = truncated_atoms(torch.randn(5, 256, 25, generator=gen) * 3, 2)
+    for quantiles in (q, q.unsqueeze(0).expand(2, -1, -1, -1)):
+        fused = quantile_huber_loss(quantiles, atoms, target_sorted=True)
+        closed = _closed_form_quantile_huber(quantiles, atoms, 1.0)
+        assert fused.item() == pytest.approx(closed.item(), rel=1e-6)
+        torch.testing.assert_close(torch.autograd.grad(fused * 3.0, q)[0], torch.autograd.grad(closed * 3.0, q)[0])
+
+
+def test_the_fused_kernel_rejects_atoms_that_do_not_match_the_quantiles():
+    with pytest.raises(ValueError, match=r"atoms \[B, A\]"):
+        quantile_huber_loss(torch.randn(5, 8, 25), torch.randn(7, 115), target_sorted=True)
 
 
 def test_truncated_atoms_count_and_values():
