@@ -13,6 +13,7 @@ from tensordict import TensorDict
 from torch import nn
 
 from swrl_rlpd.datasets import schema
+from swrl_rlpd.learners.networks import EnsembleLinear
 from swrl_rlpd.learners.tqc import (
     DiscreteTQCLoss,
     TQCAgent,
@@ -457,3 +458,24 @@ def test_the_q_filter_clones_only_the_rows_whose_demonstrated_action_the_critic_
     assert filtered - plain == pytest.approx(2.0 * float(bc), rel=1e-4)
     with pytest.raises(ValueError, match="bc_q_filter"):
         TQCAgent(obs_space, space, TQCConfig(bc_weight=1.0, bc_q_filter=True, bc_rows="all"))
+
+
+def test_the_actor_loss_critic_pass_in_two_blocks_equals_the_concatenated_one(monkeypatch):
+    """With frozen weights and an action that wants a gradient (the actor loss), the critic's first
+    layer runs as a features block and an action block: the same values and dQ/da as one product
+    over [features, action]."""
+    agent = TQCAgent(gym.spaces.Box(-1.0, 1.0, (6,), dtype=np.float32), gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32),
+                     TQCConfig(n_critics=3, n_quantiles=5, drop_per_critic=1, actor_hidden=(16,), critic_hidden=(32, 32)))
+    critic = agent.loss.critic
+    calls = []
+    blocks_forward = EnsembleLinear.forward_blocks
+    monkeypatch.setattr(EnsembleLinear, "forward_blocks", lambda self, x, y: calls.append(1) or blocks_forward(self, x, y))
+    obs, action = torch.randn(8, 6), (torch.rand(8, 2) * 2 - 1).requires_grad_(True)
+    blocks = agent.loss._critic_frozen(obs, action)
+    assert calls == [1]
+    (grad_blocks,) = torch.autograd.grad(blocks.sum(), action)
+    whole = critic.heads(torch.cat([critic.features(obs), action], dim=-1))
+    (grad_whole,) = torch.autograd.grad(whole.sum(), action)
+    torch.testing.assert_close(blocks, whole)
+    torch.testing.assert_close(grad_blocks, grad_whole)
+    assert not any(p.grad is not None for p in critic.parameters())  # the frozen pass left the weights alone

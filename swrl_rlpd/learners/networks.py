@@ -116,6 +116,13 @@ class EnsembleLinear(nn.Module):
             x = x.expand(self.weight.shape[0], *x.shape)
         return torch.baddbmm(self.bias, x, self.weight)
 
+    def forward_blocks(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        """`forward` of the input [x, y] (both [B, .]) without concatenating them: one product per
+        block, so that a gradient wanted for y alone skips x's block in the backward pass."""
+        n, split = self.weight.shape[0], x.shape[-1]
+        out = torch.baddbmm(self.bias, x.expand(n, *x.shape), self.weight[:, :split])
+        return torch.baddbmm(out, y.expand(n, *y.shape), self.weight[:, split:])
+
 
 class EnsembleLayerNorm(nn.Module):
     """LayerNorm with a separate affine per ensemble member."""
@@ -214,13 +221,15 @@ class QuantileCritic(nn.Module):
         self.heads = ensemble_mlp(n_critics, features.out_dim + action_dim, tuple(hidden), out, layer_norm)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor | None = None) -> torch.Tensor:
-        # one product over [features, action]: splitting the first layer into a features block and
-        # an action block saves the actor loss 8 % of the FLOPs, but measured no faster (bench learner
-        # 17.9 against 18.3 updates/s on 2026-12-17), so the simpler form stays
         x = self.features(obs)
-        if action is not None:
-            x = torch.cat([x, action], dim=-1)
-        z = self.heads(x)
+        if action is not None and action.requires_grad and not self.heads[0].weight.requires_grad:
+            # the actor loss (frozen weights, dQ/da wanted): the first layer in a features block and
+            # an action block, whose backward is the action block's alone
+            z = self.heads[0].forward_blocks(x, action)
+            for layer in self.heads[1:]:
+                z = layer(z)
+        else:
+            z = self.heads(x if action is None else torch.cat([x, action], dim=-1))
         if self.n_actions:
             z = z.unflatten(-1, (self.n_actions, self.n_quantiles))
         return z
