@@ -479,3 +479,36 @@ def test_the_actor_loss_critic_pass_in_two_blocks_equals_the_concatenated_one(mo
     torch.testing.assert_close(blocks, whole)
     torch.testing.assert_close(grad_blocks, grad_whole)
     assert not any(p.grad is not None for p in critic.parameters())  # the frozen pass left the weights alone
+
+
+def test_an_update_does_exactly_the_algorithms_matrix_products():
+    """torch's FlopCounterMode over one continuous update equals the products TQC needs and no more:
+    the critic loss (forward; weight gradients of every layer, input gradients below the first), the
+    target (critic and actor forwards), the actor loss through the frozen critic (forward; input
+    gradients, of the action block alone in the first layer, no weight gradients) and the actor's
+    own forward and backward (no gradient for its input)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    obs_dim, act, n, hidden, m, actor_hidden, batch = 6, 2, 3, 32, 5, 16, 16
+    agent = TQCAgent(gym.spaces.Box(-1.0, 1.0, (obs_dim,), dtype=np.float32), gym.spaces.Box(-1.0, 1.0, (act,), dtype=np.float32),
+                     TQCConfig(n_critics=n, n_quantiles=m, drop_per_critic=1, batch_size=batch,
+                               actor_hidden=(actor_hidden,), critic_hidden=(hidden, hidden)))
+    td = _offline_batch(batch, obs_dim, torch.rand(batch, act) * 2 - 1, torch.zeros(batch, dtype=torch.bool))
+    counter = FlopCounterMode(display=False)
+    with counter:
+        agent.update(td)
+
+    def products(*shapes):  # 2 * rows * in * out for each (in, out), over `rows` rows
+        return sum(2 * rows * i * o for rows, i, o in shapes)
+
+    critic_rows = n * batch
+    critic_forward = products((critic_rows, obs_dim + act, hidden), (critic_rows, hidden, hidden), (critic_rows, hidden, m))
+    critic_input_grads = products((critic_rows, hidden, hidden), (critic_rows, hidden, m))
+    actor_forward = products((batch, obs_dim, actor_hidden), (batch, actor_hidden, 2 * act))
+    expected = (
+        critic_forward + critic_forward + critic_input_grads  # critic loss: forward, weight and input gradients
+        + critic_forward + actor_forward  # the target
+        + critic_forward + critic_input_grads + products((critic_rows, act, hidden))  # the actor loss's critic pass
+        + actor_forward + actor_forward + products((batch, actor_hidden, 2 * act))  # the actor's forward, backward
+    )
+    assert counter.get_total_flops() == expected

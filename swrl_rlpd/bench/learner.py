@@ -19,6 +19,8 @@ The FLOP bound: `flops_per_update` is counted by torch's FlopCounterMode over on
 dominant product (the 5-member [256 x 256] x [256 x 256] batched matmul of the critics), measured in
 the same rounds; `flop_bound_updates_per_s` is their ratio, the updates/s a learner doing nothing
 but those FLOPs at that rate would reach, and `flop_bound_fraction` how much of it ours reaches.
+`flop_bound_over_sb3` is that bound over sb3-contrib's rate: the most `speedup` could be in that
+run (the machine's matmul rate and sb3-contrib's Python-bound rate drift apart from run to run).
 """
 
 from __future__ import annotations
@@ -190,6 +192,7 @@ def _measure(quick: bool) -> dict:
         result["sb3"] = "sb3-contrib not installed (pip install 'swrl-rlpd[bench]'): ours only"
     else:
         result["speedup"] = best["updates_per_s"] / best["sb3_updates_per_s"]
+        result["flop_bound_over_sb3"] = bound / best["sb3_updates_per_s"]
     if not quick:
         result.update(_on_two_threads(n, rounds))
     return result
