@@ -64,7 +64,7 @@ def test_quantile_huber_matches_pairwise_form_and_gradient(kappa, form):
     target = torch.randn(16, 19, generator=gen) * 4 + 1
     if form == "fused":
         fast = quantile_huber_loss(q, target, kappa)
-        assert fast.grad_fn is not None and "Fused" in type(fast.grad_fn).__name__
+        assert fast.grad_fn is not None and "quantile_huber" in fast.grad_fn.name()
     else:
         fast = _closed_form_quantile_huber(q, target.sort(-1).values, kappa)
     ref = pairwise_quantile_huber(q, target, kappa)

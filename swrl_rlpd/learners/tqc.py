@@ -157,25 +157,37 @@ def quantile_huber_loss(
     if not target_sorted:
         target = target.detach().sort(dim=-1).values
     if quantiles.device.type == "cpu" and quantiles.dtype == torch.float32 and target.dtype == torch.float32:
-        return _FusedQuantileHuber.apply(quantiles, target.detach(), float(kappa))
+        return _fused_quantile_huber(quantiles, target.detach(), float(kappa))[0]
     return _closed_form_quantile_huber(quantiles, target, kappa)
 
 
-class _FusedQuantileHuber(torch.autograd.Function):
-    """The CPU kernel as an autograd function: its gradient comes with the forward pass."""
+@torch.library.custom_op("swrl_rlpd::quantile_huber", mutates_args=(), device_types="cpu")
+def _fused_quantile_huber(quantiles: torch.Tensor, atoms: torch.Tensor, kappa: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """(loss, its gradient with respect to `quantiles`) from the CPU kernel. A torch operator rather
+    than a Python call, so that `torch.compile` traces an update through it instead of breaking
+    its graph there."""
+    b, m = quantiles.shape[-2:]
+    flat = quantiles.reshape(-1, b, m).contiguous()
+    loss, grad = _quantile_kernels.quantile_huber(flat.numpy(), atoms.contiguous().numpy(), kappa)
+    return torch.tensor(loss, dtype=quantiles.dtype), torch.from_numpy(grad).view(quantiles.shape)
 
-    @staticmethod
-    def forward(ctx, quantiles: torch.Tensor, atoms: torch.Tensor, kappa: float) -> torch.Tensor:
-        b, m = quantiles.shape[-2:]
-        flat = quantiles.detach().reshape(-1, b, m).contiguous()
-        loss, grad = _quantile_kernels.quantile_huber(flat.numpy(), atoms.contiguous().numpy(), kappa)
-        ctx.save_for_backward(torch.from_numpy(grad).view(quantiles.shape))
-        return quantiles.new_tensor(loss)
 
-    @staticmethod
-    def backward(ctx, grad_loss: torch.Tensor):
-        (grad,) = ctx.saved_tensors
-        return grad_loss * grad, None, None
+@_fused_quantile_huber.register_fake
+def _(quantiles: torch.Tensor, atoms: torch.Tensor, kappa: float) -> tuple[torch.Tensor, torch.Tensor]:
+    return quantiles.new_empty(()), torch.empty_like(quantiles)
+
+
+def _fused_setup(ctx, inputs, output) -> None:
+    ctx.save_for_backward(output[1])
+    ctx.mark_non_differentiable(output[1])
+
+
+def _fused_backward(ctx, grad_loss: torch.Tensor, _grad_of_grad):
+    (grad,) = ctx.saved_tensors
+    return grad_loss * grad, None, None
+
+
+_fused_quantile_huber.register_autograd(_fused_backward, setup_context=_fused_setup)
 
 
 def _closed_form_quantile_huber(quantiles: torch.Tensor, atoms: torch.Tensor, kappa: float) -> torch.Tensor:
