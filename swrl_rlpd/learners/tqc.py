@@ -154,11 +154,10 @@ def quantile_huber_loss(
     at 5 x 25 quantiles and batch 256, on one core); elsewhere (CUDA, float64) the torch ops run.
     `target_sorted` says the atoms are ascending in every row already (TQC's targets are), which
     skips the sort."""
-    if not target_sorted:
-        target = target.detach().sort(dim=-1).values
-    if quantiles.device.type == "cpu" and quantiles.dtype == torch.float32 and target.dtype == torch.float32:
-        return _fused_quantile_huber(quantiles, target.detach(), float(kappa))[0]
-    return _closed_form_quantile_huber(quantiles, target, kappa)
+    atoms = target.detach() if target_sorted else target.detach().sort(dim=-1).values
+    if quantiles.device.type == "cpu" and quantiles.dtype == torch.float32 and atoms.dtype == torch.float32:
+        return _fused_quantile_huber(quantiles, atoms, float(kappa))[0]
+    return _closed_form_quantile_huber(quantiles, atoms, kappa)
 
 
 @torch.library.custom_op("swrl_rlpd::quantile_huber", mutates_args=(), device_types="cpu")
@@ -199,7 +198,7 @@ def _closed_form_quantile_huber(quantiles: torch.Tensor, atoms: torch.Tensor, ka
     m = quantiles.shape[-1]
     *lead, b, _ = quantiles.shape
     n_sets = math.prod(lead)
-    atoms = atoms.detach().to(torch.float64)  # [B, A]
+    atoms = atoms.to(torch.float64)  # [B, A], no gradient (detached by the caller)
     n_atoms = atoms.shape[-1]
     q = quantiles.to(torch.float64).movedim(-2, 0).reshape(b, n_sets * m)  # [B, sets*M]
     tau = ((torch.arange(m, device=q.device, dtype=q.dtype) + 0.5) / m).repeat(n_sets)
