@@ -13,7 +13,7 @@ from tensordict import TensorDict
 from torch import nn
 
 from swrl_rlpd.datasets import schema
-from swrl_rlpd.learners.networks import EnsembleLinear
+from swrl_rlpd.learners.networks import EnsembleLinear, TanhGaussianActor, make_features
 from swrl_rlpd.learners.tqc import (
     DiscreteTQCLoss,
     TQCAgent,
@@ -232,6 +232,18 @@ def test_continuous_agent_update_and_act():
     torch.testing.assert_close(agent.action_to_policy(env_action), torch.tensor([1.0, -0.5]))
     with pytest.raises(ValueError, match="utd \\* batch_size = 16"):
         agent.update(td[:8])
+
+
+def test_acting_draws_the_action_that_sample_draws_from_the_same_noise():
+    torch.manual_seed(0)
+    actor = TanhGaussianActor(make_features("lstm", (4, 3), 8), 2, (16,), layer_norm=True)
+    obs = torch.randn(5, 4, 3)
+    with torch.no_grad():
+        sampled, _ = actor.sample(obs, torch.Generator().manual_seed(7))
+        acted = actor.sample_action(obs, torch.Generator().manual_seed(7))
+        other = actor.sample_action(obs, torch.Generator().manual_seed(8))
+    assert torch.equal(sampled, acted)  # bit for bit: acting without the log-probability changes no action
+    assert not torch.equal(acted, other)
 
 
 def test_agent_bad_config():

@@ -171,12 +171,21 @@ class TanhGaussianActor(nn.Module):
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """`sample` from the outputs of a forward pass already made (the actor loss reuses its
         mean for the behaviour-cloning term instead of running the actor again)."""
-        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
-        u = mean + log_std.exp() * noise
+        u = TanhGaussianActor._pre_tanh(mean, log_std, generator)
         # log(1 - tanh(u)^2) written in a numerically stable form
         correction = 2.0 * (math.log(2.0) - u - nn.functional.softplus(-2.0 * u))
         log_prob = (Normal(mean, log_std.exp()).log_prob(u) - correction).sum(-1)
         return torch.tanh(u), log_prob
+
+    @staticmethod
+    def _pre_tanh(mean: torch.Tensor, log_std: torch.Tensor, generator: torch.Generator | None) -> torch.Tensor:
+        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+        return mean + log_std.exp() * noise
+
+    def sample_action(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """`sample`'s action alone, the same draw from the same noise: acting needs no
+        log-probability, which costs about as much as the rest of a one-row forward pass."""
+        return torch.tanh(self._pre_tanh(*self(obs), generator))
 
     def deterministic(self, obs: torch.Tensor) -> torch.Tensor:
         return torch.tanh(self(obs)[0])

@@ -524,7 +524,7 @@ class TQCAgent:
         if self.config.noise_beta > 0 and not self.discrete:
             self._noise = NoiseStream(self.config.noise_beta, len(self.low), max_steps)
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def act(self, obs, deterministic: bool = False):
         repeat = self.config.action_repeat  # > 1 only for a continuous actor (checked at init)
         if repeat > 1 and self._held is not None and self._held_for < repeat:
@@ -545,7 +545,7 @@ class TQCAgent:
             mean, log_std = actor(x)
             a = torch.tanh(mean + log_std.exp() * self._noise.next().to(mean.device))
         else:
-            a = actor.sample(x)[0]
+            a = actor.sample_action(x)
         a = a[0].cpu()
         env_action = (self.low + (a + 1.0) * 0.5 * (self.high - self.low)).numpy().reshape(self.action_space.shape)
         if repeat > 1:
