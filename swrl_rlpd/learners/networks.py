@@ -32,7 +32,7 @@ def mlp(in_dim: int, hidden: tuple[int, ...], out_dim: int, layer_norm: bool = F
         layers.append(nn.Linear(in_dim, width))
         if layer_norm:
             layers.append(nn.LayerNorm(width))
-        layers.append(nn.ReLU())
+        layers.append(nn.ReLU(inplace=True))  # no backward needs the pre-activation: one tensor less a layer
         in_dim = width
     layers.append(nn.Linear(in_dim, out_dim))
     return nn.Sequential(*layers)
@@ -142,7 +142,7 @@ def ensemble_mlp(n: int, in_dim: int, hidden: tuple[int, ...], out_dim: int, lay
         layers.append(EnsembleLinear(n, in_dim, width))
         if layer_norm:
             layers.append(EnsembleLayerNorm(n, width))
-        layers.append(nn.ReLU())
+        layers.append(nn.ReLU(inplace=True))  # no backward needs the pre-activation: one tensor less a layer
         in_dim = width
     layers.append(EnsembleLinear(n, in_dim, out_dim))
     return nn.Sequential(*layers)
