@@ -99,6 +99,8 @@ def test_truncated_atoms_count_and_values():
     pooled = q.permute(1, 0, 2).reshape(8, 125).sort(-1).values
     torch.testing.assert_close(atoms, pooled[:, :115])  # the 10 largest atoms are the ones dropped
     assert truncated_atoms(torch.randn(2, 3, 4, 6), 1).shape == (3, 4, 10)  # discrete: per action
+    with_grad = truncated_atoms(q.clone().requires_grad_(), drop_per_critic=2)  # torch's sort, not numpy's
+    assert torch.equal(with_grad.detach(), atoms)
 
 
 class _FixedActor(nn.Module):
