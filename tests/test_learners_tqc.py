@@ -101,6 +101,8 @@ def test_truncated_atoms_count_and_values():
     assert truncated_atoms(torch.randn(2, 3, 4, 6), 1).shape == (3, 4, 10)  # discrete: per action
     with_grad = truncated_atoms(q.clone().requires_grad_(), drop_per_critic=2)  # torch's sort, not numpy's
     assert torch.equal(with_grad.detach(), atoms)
+    half = q.to(torch.bfloat16)  # numpy has no bfloat16: torch's sort
+    assert torch.equal(truncated_atoms(half, 2), half.permute(1, 0, 2).reshape(8, 125).sort(-1).values[:, :115])
 
 
 class _FixedActor(nn.Module):

@@ -231,7 +231,7 @@ def truncated_atoms(quantiles: torch.Tensor, drop_per_critic: int) -> torch.Tens
     n, m = quantiles.shape[0], quantiles.shape[-1]
     pooled = quantiles.movedim(0, -2).flatten(-2)
     keep = n * (m - drop_per_critic)
-    if pooled.device.type == "cpu" and not pooled.requires_grad:
+    if pooled.device.type == "cpu" and pooled.dtype in (torch.float32, torch.float64) and not pooled.requires_grad:
         # numpy's SIMD sort: 0.1 ms against torch.sort's 1.2 ms (which also makes the indices) at
         # 256 x 125 atoms on one core, the same values
         return torch.from_numpy(np.sort(pooled.numpy(), axis=-1)[..., :keep])
