@@ -130,3 +130,48 @@ def test_acting_while_learning_gives_the_same_weights_with_every_backend_and_sto
         assert torch.equal(rows(seq)["action_redundant"], rows(t)["action_redundant"])
     a, b = seq.agents["sr"].state_dict(), default.agents["sr"].state_dict()
     assert not all(torch.equal(a[k], b[k]) for k in a)
+
+
+def _recording_pids(trainer: SwRLTrainer, log: Path) -> None:
+    """Each policy's updates append the pid that ran them to `log` (a file: learner processes too)."""
+    for name, agent in trainer.agents.items():
+        def update(batch, name=name, update=agent.update):
+            with log.open("a") as f:
+                f.write(f"{name} {os.getpid()}\n")
+            return update(batch)
+        agent.update = update
+
+
+def test_learner_processes_leave_the_last_policy_to_the_trainers_own_process(tmp_path):
+    trainer = _trainer(tmp_path / "run", True, steps=30)
+    log = tmp_path / "pids.txt"
+    _recording_pids(trainer, log)
+    trainer.train()
+    pids = {}
+    for name, pid in (line.split() for line in log.read_text().splitlines()):
+        pids.setdefault(name, []).append(int(pid))
+    assert trainer.rounds.in_trainer == "sr"
+    assert len(pids["sk"]) == len(pids["sr"]) == trainer.updates["sk"] == trainer.updates["sr"] == 12
+    assert set(pids["sr"]) == {os.getpid()}  # the trainer learns S_R while it waits for S_K's process
+    assert len(set(pids["sk"])) == 1 and os.getpid() not in pids["sk"]
+
+
+def test_an_interrupt_during_the_trainers_own_updates_lands_after_the_round_and_resumes(tmp_path):
+    out = tmp_path / "run"
+    trainer = _trainer(out, True, steps=60)
+    update = trainer.agents["sr"].update
+    calls = []
+
+    def interrupted_in_the_third(batch):
+        calls.append(1)
+        if len(calls) == 3:  # the first update of the round at step 22
+            os.kill(os.getpid(), signal.SIGINT)
+        return update(batch)
+
+    trainer.agents["sr"].update = interrupted_in_the_third
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train()
+    assert len(calls) == 4  # the round's second update ran before the interrupt landed
+    assert trainer.step == 22 and trainer.updates == {"sk": 4, "sr": 4}  # the saved state holds whole rounds
+    resumed = _trainer(out, True, steps=60, resume=True)
+    assert resumed.train()["env_steps"] == 60 and resumed.updates == {"sk": 42, "sr": 42}

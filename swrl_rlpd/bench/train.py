@@ -1,8 +1,9 @@
 """`swrl-rlpd bench train`: SwRL training speed on CPU with both policies updating (cpu preset,
 handwheel valve, shipped Manual data mixed 1:1), and where the time goes; measured side by side
-in one run: the two policies' updates in a learner process each (the default on CPU), in a thread
-each, and one after the other, in 3 passes of 1,500 env steps (1 of 600 with --quick), the order
-rotated from pass to pass; then both parallel designs once with `act_while_learning`.
+in one run: the two policies' updates in parallel processes (the default on CPU: S_K's in a
+learner process, S_R's in the trainer's), in a thread each, and one after the other, in 3 passes
+of 1,500 env steps (1 of 600 with --quick), the order rotated from pass to pass; then both
+parallel designs once with `act_while_learning`.
 
 The machine's pace drifts by 5-15 % within minutes, more than the designs differ, so every figure
 is a median over the passes and every speedup pairs a parallel run with the sequential run of its

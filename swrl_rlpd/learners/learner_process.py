@@ -1,6 +1,7 @@
 """A policy's gradient updates in a process of its own (`learner_backend="process"`), so that
 SwRL's two policies learn on two cores at once without sharing Python's GIL, which serialises the
-Python half of each update in threads.
+Python half of each update in threads (the trainer's own process learns the other policy meanwhile:
+update_rounds.py).
 
 The agent's parameters and buffers and the policy's replay storage go to shared memory and the
 process is forked from the trainer, so it starts with the trainer's agent exactly as it is

@@ -1,7 +1,14 @@
 """Where and when a round of gradient updates runs: SwRL's policies one after the other, in a
-thread each, or in a learner process each (learner_process.py), all from batches whose indices
-the trainer drew beforehand in one fixed order. An update reads only its batch and its own agent
-(its noise from the agent's own generator), so every way gives the same weights, bit for bit.
+thread each, or in learner processes (learner_process.py), all from batches whose indices the
+trainer drew beforehand in one fixed order. An update reads only its batch and its own agent (its
+noise from the agent's own generator), so every way gives the same weights, bit for bit.
+
+With learner processes and more than one policy, the last policy's updates run in the trainer's
+own process, at the wait, and every other policy has a process: the trainer would only sit waiting
+otherwise, so two policies keep two processes busy on two cores instead of three. Against a
+process for every policy, in alternated pairs of 700-step runs of the cpu preset: 0.96-1.21x env
+steps/s over 14 pairs, median 1.03x. With S_K in the trainer instead: median 1.07x over 8 pairs,
+but 1.00x over 6 later ones.
 
 A round is submitted, then waited for; in between the trainer may step the env
 (`act_while_learning`), and must not write the replay storage a learner is reading.
@@ -16,6 +23,7 @@ import torch
 
 from swrl_rlpd.datasets.replay import MixedReplay
 from swrl_rlpd.executor import in_worker
+from swrl_rlpd.interrupts import signals_deferred
 from swrl_rlpd.learners.learner_process import LearnerDied, LearnerProcess
 from swrl_rlpd.learners.tqc import TQCAgent
 
@@ -41,6 +49,9 @@ class UpdateRounds:
             raise ValueError(f"learner kind must be one of {', '.join(KINDS)}, got {kind!r}")
         self.kind, self.agents, self.replays, self.torch_threads = kind, agents, replays, torch_threads
         self._processes: dict[str, LearnerProcess] = {}  # forked at the first round: the storage exists then
+        # the policy the trainer's process learns itself, at the wait (learner processes only)
+        self.in_trainer = list(agents)[-1] if kind == "process" and len(agents) > 1 else None
+        self._in_trainer_round: list | None = None  # its drawn batches while the round is in flight
         self._pool = (ThreadPoolExecutor(len(agents), thread_name_prefix="learner",
                                          initializer=lambda: torch.set_num_threads(torch_threads))
                       if kind == "thread" else None)
@@ -63,10 +74,14 @@ class UpdateRounds:
         if self.kind == "process":
             if not self._processes:
                 self._processes = {n: LearnerProcess(n, self.agents[n], self.replays[n], self.torch_threads)
-                                   for n in self.agents}
+                                   for n in self.agents if n != self.in_trainer}
+            self._waits = {}
             for n, drawn in batches.items():
-                self._processes[n].submit(drawn)
-            self._waits = {n: self._processes[n].result for n in batches}
+                if n == self.in_trainer:
+                    self._in_trainer_round = drawn
+                else:
+                    self._processes[n].submit(drawn)
+                    self._waits[n] = self._processes[n].result
         elif self.kind == "thread":
             self._waits = {n: self._pool.submit(self._learn, n, drawn).result for n, drawn in batches.items()}
         else:  # one policy after the other, now
@@ -74,10 +89,19 @@ class UpdateRounds:
             self._waits = {n: (lambda n=n: done[n]) for n in done}
 
     def wait(self) -> dict[str, dict[str, float]]:
-        """Each policy's last update metrics once the round in flight is over ({} when none is); a
-        learner's death or exception surfaces here and drops the round."""
+        """Each policy's last update metrics once the round in flight is over ({} when none is),
+        after the trainer's own policy's updates with learner processes; a learner's death or
+        exception surfaces here and drops the round."""
         if self._waits is None:
             return {}
+        if self._in_trainer_round is not None:
+            try:
+                with signals_deferred():  # an interrupt lands after the updates, as in a learner process
+                    self._done[self.in_trainer] = self._learn(self.in_trainer, self._in_trainer_round)
+                    self._in_trainer_round = None
+            except Exception:
+                self._waits, self._done, self._in_trainer_round = None, {}, None
+                raise
         for n in list(self._waits):  # an interrupt between two waits leaves only the other to wait for
             try:
                 self._done[n] = self._waits[n]()
