@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
 
 import pytest
 import torch
@@ -101,3 +103,24 @@ def test_cli_train_tqc_discrete(tmp_path):
     assert rows and all(float(r["episode_return"]) > 0 for r in rows)
     assert json.loads((out / "eval.json").read_text())["step"] == 120
     assert cli_main(["train", "tqc", "--env", "Blackjack-v1", "--steps", "10", "--out", str(tmp_path / "bj"), "--quiet"]) == 2
+
+
+def test_an_interrupt_during_an_update_lands_after_it_and_the_checkpoint_holds_it(tmp_path, monkeypatch):
+    from swrl_rlpd.learners import tqc
+
+    update, calls = tqc.TQCAgent.update, []
+
+    def interrupted_on_the_third(self, batch):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+        return update(self, batch)
+
+    monkeypatch.setattr(tqc.TQCAgent, "update", interrupted_on_the_third)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train(_tiny_run(out, 400), TINY)
+    assert len(calls) == 3
+    state = torch.load(out / "checkpoint" / "state.pt", weights_only=True)
+    assert state["step"] == 53  # learning starts after step 50: the third update is step 53's
+    assert all(s["step"] == 3 for s in state["optimizers"]["critic"]["state"].values())  # ... and it was saved

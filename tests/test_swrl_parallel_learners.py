@@ -156,9 +156,10 @@ def test_learner_processes_leave_the_last_policy_to_the_trainers_own_process(tmp
     assert len(set(pids["sk"])) == 1 and os.getpid() not in pids["sk"]
 
 
-def test_an_interrupt_during_the_trainers_own_updates_lands_after_the_round_and_resumes(tmp_path):
+@pytest.mark.parametrize("parallel", [False, True])  # S_R in the trainer: after S_K's updates, or beside them
+def test_an_interrupt_during_the_trainers_own_updates_lands_after_the_round_and_resumes(tmp_path, parallel):
     out = tmp_path / "run"
-    trainer = _trainer(out, True, steps=60)
+    trainer = _trainer(out, parallel, steps=60)
     update = trainer.agents["sr"].update
     calls = []
 
@@ -173,5 +174,5 @@ def test_an_interrupt_during_the_trainers_own_updates_lands_after_the_round_and_
         trainer.train()
     assert len(calls) == 4  # the round's second update ran before the interrupt landed
     assert trainer.step == 22 and trainer.updates == {"sk": 4, "sr": 4}  # the saved state holds whole rounds
-    resumed = _trainer(out, True, steps=60, resume=True)
+    resumed = _trainer(out, parallel, steps=60, resume=True)
     assert resumed.train()["env_steps"] == 60 and resumed.updates == {"sk": 42, "sr": 42}

@@ -166,7 +166,8 @@ def train(run: TrainTQCConfig, agent_config: TQCConfig = TQCConfig()) -> tuple[T
                 ep_length += 1
                 step += 1
                 if step > run.learning_starts and len(buffer):
-                    metrics = agent.update(replay.sample(agent_config.batch_size, chunks=agent_config.utd))
+                    with signals_deferred():  # an interrupt lands after the update: a checkpoint holds whole ones
+                        metrics = agent.update(replay.sample(agent_config.batch_size, chunks=agent_config.utd))
                     if not all(np.isfinite(list(metrics.values()))):
                         raise FloatingPointError(
                             f"non-finite losses {metrics} at step {step}: training stopped; the last good "

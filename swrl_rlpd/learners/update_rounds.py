@@ -11,7 +11,9 @@ steps/s over 14 pairs, median 1.03x. With S_K in the trainer instead: median 1.0
 but 1.00x over 6 later ones.
 
 A round is submitted, then waited for; in between the trainer may step the env
-(`act_while_learning`), and must not write the replay storage a learner is reading.
+(`act_while_learning`), and must not write the replay storage a learner is reading. An interrupt
+(SIGINT, SIGTERM) during the updates the trainer runs itself lands after them, as learner
+processes ignore it, so a checkpoint holds whole rounds.
 """
 
 from __future__ import annotations
@@ -84,9 +86,10 @@ class UpdateRounds:
                     self._waits[n] = self._processes[n].result
         elif self.kind == "thread":
             self._waits = {n: self._pool.submit(self._learn, n, drawn).result for n, drawn in batches.items()}
-        else:  # one policy after the other, now
-            done = {n: self._learn(n, drawn) for n, drawn in batches.items()}
-            self._waits = {n: (lambda n=n: done[n]) for n in done}
+        else:  # one policy after the other, now; an interrupt lands after the round, as with learner processes
+            with signals_deferred():
+                done = {n: self._learn(n, drawn) for n, drawn in batches.items()}
+                self._waits = {n: (lambda n=n: done[n]) for n in done}
 
     def wait(self) -> dict[str, dict[str, float]]:
         """Each policy's last update metrics once the round in flight is over ({} when none is),
