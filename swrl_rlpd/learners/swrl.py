@@ -11,9 +11,10 @@ and when the updates run in update_rounds.py, what every off-policy loop shares 
   (`parallel_learners`, default): S_K's in a learner process and S_R's in the trainer's own
   process meanwhile (`learner_backend="process"`, the default on CPU, learner_process.py: no
   shared GIL) or a thread each (on a GPU, inside an executor's worker, or `--learner-backend
-  thread`); either way the same weights as one after the other. With `act_while_learning` the env steps on through
-  the next `update_every` steps while a round runs, acting with copies of the actors from before
-  it (one round stale): other weights than the default loop's, the same with every backend.
+  thread`); either way the same weights as one after the other. With `act_while_learning` the
+  env steps on through the next `update_every` steps while a round runs, acting with copies of
+  the actors from before it (one round stale): other weights than the default loop's, the same
+  with every backend.
 - `vanilla`: the paper's "RL" baseline, one continuous TQC over the concatenated action
   [force, redundant] with reward R_SK + R_SR (the force bins: swrl_policy.py).
 - `swrl-sr`: the S_R policy alone, the force from the Manual rule (policies/manual.py).

@@ -97,21 +97,17 @@ class UpdateRounds:
         exception surfaces here and drops the round."""
         if self._waits is None:
             return {}
-        if self._in_trainer_round is not None:
-            try:
+        try:
+            if self._in_trainer_round is not None:
                 with signals_deferred():  # an interrupt lands after the updates, as in a learner process
                     self._done[self.in_trainer] = self._learn(self.in_trainer, self._in_trainer_round)
                     self._in_trainer_round = None
-            except Exception:
-                self._waits, self._done, self._in_trainer_round = None, {}, None
-                raise
-        for n in list(self._waits):  # an interrupt between two waits leaves only the other to wait for
-            try:
+            for n in list(self._waits):  # an interrupt between two waits leaves only the other to wait for
                 self._done[n] = self._waits[n]()
-            except Exception:
-                self._waits, self._done = None, {}
-                raise
-            del self._waits[n]
+                del self._waits[n]
+        except Exception:
+            self._waits, self._done, self._in_trainer_round = None, {}, None
+            raise
         results, self._waits, self._done = self._done, None, {}
         return results
 
