@@ -1,4 +1,5 @@
-"""Dataclass configs <-> command-line flags and JSON files, so every CLI exposes the same fields."""
+"""Dataclass configs <-> command-line flags, so every CLI exposes the same fields; and the JSON a run
+saves of them."""
 
 from __future__ import annotations
 
@@ -78,15 +79,3 @@ def save_config(config: Any, path: str | Path) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(json.dumps(dataclasses.asdict(config), indent=2, default=str) + "\n")
 
-
-def load_config(cls: type[T], path: str | Path) -> T:
-    data = json.loads(Path(path).read_text())
-    known = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ValueError(f"{path}: unknown {cls.__name__} keys {unknown}; valid keys: {sorted(known)}")
-    hints = typing.get_type_hints(cls)
-    for name, value in data.items():
-        if _is_tuple(hints[name]) and isinstance(value, list):
-            data[name] = tuple(value)
-    return cls(**data)
