@@ -281,7 +281,7 @@ def test_bc_weight_adds_the_cloning_term_on_offline_rows_only(discrete):
         agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
                                                      drop_per_critic=1, batch_size=n, bc_weight=weight))
         agent.use_generator(0)
-        losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"])
+        losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"].detach())
         if weight:
             actor = agent.loss.actor
             obs = batch["observation"][offline]
@@ -290,7 +290,7 @@ def test_bc_weight_adds_the_cloning_term_on_offline_rows_only(discrete):
             else:
                 bc = (actor.deterministic(obs) - action[offline]).square().sum(-1).mean()
             # the same networks and noise: the difference is exactly weight * BC on the offline half
-            assert losses[weight] - losses[0.0] == pytest.approx(weight * float(bc), rel=1e-4)
+            assert losses[weight] - losses[0.0] == pytest.approx(weight * float(bc.detach()), rel=1e-4)
             no_offline = batch.clone()
             no_offline[schema.TD_OFFLINE] = torch.zeros(n, dtype=torch.bool)
             agent.use_generator(0)
