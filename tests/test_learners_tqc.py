@@ -294,7 +294,7 @@ def test_bc_weight_adds_the_cloning_term_on_offline_rows_only(discrete):
             no_offline = batch.clone()
             no_offline[schema.TD_OFFLINE] = torch.zeros(n, dtype=torch.bool)
             agent.use_generator(0)
-            assert float(agent.loss.actor_loss(no_offline)["loss_actor"]) == pytest.approx(losses[0.0], rel=1e-5)
+            assert float(agent.loss.actor_loss(no_offline)["loss_actor"].detach()) == pytest.approx(losses[0.0], rel=1e-5)
 
 
 @pytest.mark.parametrize("discrete", [True, False])
@@ -314,7 +314,7 @@ def test_bc_rows_all_clones_every_row_toward_its_expert_action(discrete):
         agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
                                                      drop_per_critic=1, batch_size=n, bc_weight=weight, bc_rows=rows))
         agent.use_generator(0)
-        losses[rows, weight] = float(agent.loss.actor_loss(batch)["loss_actor"])
+        losses[rows, weight] = float(agent.loss.actor_loss(batch)["loss_actor"].detach())
     actor, obs = agent.loss.actor, batch["observation"]
     if discrete:
         bc_all = nn.functional.cross_entropy(actor(obs), expert)
@@ -346,7 +346,7 @@ def test_a_label_narrower_than_the_action_clones_its_dims_on_every_row_and_the_r
         agent = TQCAgent(obs_space, space, TQCConfig(actor_hidden=(8,), critic_hidden=(8,), n_critics=2, n_quantiles=3,
                                                      drop_per_critic=1, batch_size=n, bc_weight=weight, bc_rows="all"))
         agent.use_generator(0)
-        losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"])
+        losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"].detach())
     deterministic = agent.loss.actor.deterministic(batch["observation"])
     force_every_row = (deterministic[:, :1] - expert).square().sum(-1).mean()
     rest_offline = (deterministic[offline, 1:] - action[offline, 1:]).square().sum(-1).mean()
