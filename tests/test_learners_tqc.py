@@ -285,12 +285,13 @@ def test_bc_weight_adds_the_cloning_term_on_offline_rows_only(discrete):
         if weight:
             actor = agent.loss.actor
             obs = batch["observation"][offline]
-            if discrete:
-                bc = nn.functional.cross_entropy(actor(obs), action[offline])
-            else:
-                bc = (actor.deterministic(obs) - action[offline]).square().sum(-1).mean()
+            with torch.no_grad():
+                if discrete:
+                    bc = nn.functional.cross_entropy(actor(obs), action[offline])
+                else:
+                    bc = (actor.deterministic(obs) - action[offline]).square().sum(-1).mean()
             # the same networks and noise: the difference is exactly weight * BC on the offline half
-            assert losses[weight] - losses[0.0] == pytest.approx(weight * float(bc.detach()), rel=1e-4)
+            assert losses[weight] - losses[0.0] == pytest.approx(weight * float(bc), rel=1e-4)
             no_offline = batch.clone()
             no_offline[schema.TD_OFFLINE] = torch.zeros(n, dtype=torch.bool)
             agent.use_generator(0)
@@ -316,12 +317,13 @@ def test_bc_rows_all_clones_every_row_toward_its_expert_action(discrete):
         agent.use_generator(0)
         losses[rows, weight] = float(agent.loss.actor_loss(batch)["loss_actor"].detach())
     actor, obs = agent.loss.actor, batch["observation"]
-    if discrete:
-        bc_all = nn.functional.cross_entropy(actor(obs), expert)
-        bc_offline = nn.functional.cross_entropy(actor(obs[: n // 2]), action[: n // 2])
-    else:
-        bc_all = (actor.deterministic(obs) - expert).square().sum(-1).mean()
-        bc_offline = (actor.deterministic(obs[: n // 2]) - action[: n // 2]).square().sum(-1).mean()
+    with torch.no_grad():
+        if discrete:
+            bc_all = nn.functional.cross_entropy(actor(obs), expert)
+            bc_offline = nn.functional.cross_entropy(actor(obs[: n // 2]), action[: n // 2])
+        else:
+            bc_all = (actor.deterministic(obs) - expert).square().sum(-1).mean()
+            bc_offline = (actor.deterministic(obs[: n // 2]) - action[: n // 2]).square().sum(-1).mean()
     assert losses["all", 3.0] - losses["all", 0.0] == pytest.approx(3.0 * float(bc_all), rel=1e-4)
     assert losses["offline", 3.0] - losses["all", 0.0] == pytest.approx(3.0 * float(bc_offline), rel=1e-4)
     assert abs(float(bc_all) - float(bc_offline)) > 1e-3  # the two labels are told apart
@@ -347,7 +349,8 @@ def test_a_label_narrower_than_the_action_clones_its_dims_on_every_row_and_the_r
                                                      drop_per_critic=1, batch_size=n, bc_weight=weight, bc_rows="all"))
         agent.use_generator(0)
         losses[weight] = float(agent.loss.actor_loss(batch)["loss_actor"].detach())
-    deterministic = agent.loss.actor.deterministic(batch["observation"])
+    with torch.no_grad():
+        deterministic = agent.loss.actor.deterministic(batch["observation"])
     force_every_row = (deterministic[:, :1] - expert).square().sum(-1).mean()
     rest_offline = (deterministic[offline, 1:] - action[offline, 1:]).square().sum(-1).mean()
     assert losses[2.0] - losses[0.0] == pytest.approx(2.0 * float(force_every_row + rest_offline), rel=1e-4)
@@ -467,10 +470,11 @@ def test_the_q_filter_clones_only_the_rows_whose_demonstrated_action_the_critic_
     obs = batch["observation"][offline]
     keep = obs[:, 0] < 0
     assert 0 < int(keep.sum()) < len(keep)
-    if discrete:
-        bc = -(torch.log_softmax(agent.loss.actor(obs), -1)[:, 0] * keep).mean()
-    else:
-        bc = ((agent.loss.actor.deterministic(obs) - action[offline]).square().sum(-1) * keep).mean()
+    with torch.no_grad():
+        if discrete:
+            bc = -(torch.log_softmax(agent.loss.actor(obs), -1)[:, 0] * keep).mean()
+        else:
+            bc = ((agent.loss.actor.deterministic(obs) - action[offline]).square().sum(-1) * keep).mean()
     assert filtered - plain == pytest.approx(2.0 * float(bc), rel=1e-4)
     with pytest.raises(ValueError, match="bc_q_filter"):
         TQCAgent(obs_space, space, TQCConfig(bc_weight=1.0, bc_q_filter=True, bc_rows="all"))
